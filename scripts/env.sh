@@ -1,0 +1,41 @@
+# shellcheck shell=bash
+# Source me: `source scripts/env.sh`. Gives a shell with the project venv, the ROS 2 Jazzy
+# environment (native /opt/ros/jazzy when present, else the PyPI wheels in the venv) and the
+# ros2_ws overlay. ROS_DOMAIN_ID is left to you; discovery is limited to localhost unless you
+# set ROS_AUTOMATIC_DISCOVERY_RANGE yourself. Run scripts/setup.sh once first.
+_scalf_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+_scalf_venv="${SCALF_VENV:-$_scalf_root/.venv}"
+if [ ! -x "$_scalf_venv/bin/python" ]; then
+  echo "scripts/env.sh: no venv at $_scalf_venv; run scripts/setup.sh first" >&2
+  return 1 2>/dev/null || exit 1
+fi
+if [ -f /opt/ros/jazzy/setup.bash ]; then
+  # shellcheck disable=SC1091
+  source /opt/ros/jazzy/setup.bash
+fi
+# shellcheck disable=SC1091
+VIRTUAL_ENV_DISABLE_PROMPT=1 source "$_scalf_venv/bin/activate"
+if [ ! -f /opt/ros/jazzy/setup.bash ]; then
+  export AMENT_PREFIX_PATH="$_scalf_venv${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
+  export CMAKE_PREFIX_PATH="$_scalf_venv${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
+  # What the wheels' bootstrapper would do in every new Python, done once here.
+  _scalf_ld="$_scalf_venv/lib"
+  for _d in "$_scalf_venv"/lib/python3.*/site-packages/ros_*.libs; do
+    [ -d "$_d" ] && _scalf_ld="$_scalf_ld:$_d"
+  done
+  export LD_LIBRARY_PATH="$_scalf_ld${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
+  export _ROS_WHEELS_BOOTSTRAP_COMPLETE=1
+  export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
+  unset _scalf_ld _d
+fi
+if [ -f "$_scalf_root/ros2_ws/install/local_setup.bash" ]; then
+  # shellcheck disable=SC1091
+  source "$_scalf_root/ros2_ws/install/local_setup.bash"
+fi
+export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+export SCALF_ROOT="$_scalf_root"
+# The real ros2cli where it exists, else our fallback (ros2 run through the ament index).
+if ! command -v ros2 >/dev/null 2>&1; then
+  export PATH="$_scalf_root/scripts/bin:$PATH"
+fi
+unset _scalf_root _scalf_venv

@@ -1,0 +1,216 @@
+"""Integration-test harness: real nodes as `ros2 run` subprocesses, plus an in-test probe node.
+
+- `Graph` starts executables with `ros2 run` (each in its own process group), on the test's own
+  ROS_DOMAIN_ID, localhost only. On `stop()` it sends SIGINT, then SIGTERM, then SIGKILL,
+  collects every child's log and reports children that crashed.
+- `Probe` is an rclpy node in the test process, on its own context and domain, spun in a
+  background thread. Tests wait on conditions with `wait_for` (a timeout, never a bare sleep).
+"""
+
+from __future__ import annotations
+
+import itertools
+import os
+import signal
+import subprocess
+import threading
+import time
+from collections import defaultdict
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+ROOT = Path(__file__).resolve().parents[1]
+_domain_counter = itertools.count()
+
+
+def next_domain_id() -> int:
+    """A ROS_DOMAIN_ID for one test: distinct within this pytest run, 1..100."""
+    base = int(os.environ.get("SCALF_TEST_DOMAIN_BASE", str(os.getpid() % 40)))
+    return 1 + (base + next(_domain_counter)) % 100
+
+
+def wait_for(predicate: Callable[[], Any], timeout: float, what: str,
+             poll: float = 0.01) -> Any:
+    """Poll `predicate` until it returns a truthy value; raise TimeoutError naming `what`."""
+    deadline = time.monotonic() + timeout
+    while True:
+        value = predicate()
+        if value:
+            return value
+        if time.monotonic() > deadline:
+            raise TimeoutError(f"timed out after {timeout:.1f} s waiting for {what}")
+        time.sleep(poll)
+
+
+@dataclass
+class Child:
+    """One started executable."""
+
+    name: str
+    cmd: list[str]
+    proc: subprocess.Popen
+    log_path: Path
+    stopped_by_us: bool = False
+    stop_signal: str = ""
+
+    def log(self) -> str:
+        """The child's combined stdout and stderr so far."""
+        return self.log_path.read_text(errors="replace") if self.log_path.exists() else ""
+
+
+@dataclass
+class Graph:
+    """A set of `ros2 run` children sharing one domain."""
+
+    domain_id: int
+    log_dir: Path
+    children: list[Child] = field(default_factory=list)
+
+    def env(self) -> dict[str, str]:
+        """The environment of every child."""
+        env = dict(os.environ)
+        env["ROS_DOMAIN_ID"] = str(self.domain_id)
+        env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+        env["PYTHONUNBUFFERED"] = "1"
+        env.setdefault("RCUTILS_COLORIZED_OUTPUT", "0")
+        return env
+
+    def start(self, package: str, executable: str, *args: str, name: str | None = None,
+              params: dict[str, Any] | None = None,
+              params_files: list[str | Path] | None = None) -> Child:
+        """Start `ros2 run package executable args --ros-args ...` and return the child."""
+        cmd = ["ros2", "run", package, executable, *args]
+        ros_args: list[str] = []
+        for pf in params_files or []:
+            ros_args += ["--params-file", str(pf)]
+        for key, value in (params or {}).items():
+            if isinstance(value, bool):
+                value = "true" if value else "false"
+            ros_args += ["-p", f"{key}:={value}"]
+        if ros_args:
+            cmd += ["--ros-args", *ros_args] if "--ros-args" not in cmd else ros_args
+        name = name or executable
+        log_path = self.log_dir / f"{name}-{len(self.children)}.log"
+        fh = open(log_path, "wb")
+        proc = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT, env=self.env(),
+                                start_new_session=True, stdin=subprocess.DEVNULL)
+        fh.close()
+        child = Child(name=name, cmd=cmd, proc=proc, log_path=log_path)
+        self.children.append(child)
+        return child
+
+    def run(self, cmd: list[str], timeout: float = 60.0) -> subprocess.CompletedProcess:
+        """Run a command to completion in the graph's environment."""
+        return subprocess.run(cmd, env=self.env(), capture_output=True, text=True,
+                              timeout=timeout, stdin=subprocess.DEVNULL)
+
+    def assert_running(self) -> None:
+        """Fail if a child already exited."""
+        for c in self.children:
+            if not c.stopped_by_us and c.proc.poll() is not None:
+                raise AssertionError(
+                    f"{c.name} exited early with {c.proc.returncode}:\n{c.log()[-4000:]}")
+
+    def stop_child(self, child: Child, sig: int = signal.SIGINT, timeout: float = 5.0) -> float:
+        """Stop one child: `sig`, then SIGTERM, then SIGKILL. Returns seconds it took."""
+        child.stopped_by_us = True
+        t0 = time.monotonic()
+        for s, wait in ((sig, timeout), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
+            if child.proc.poll() is not None:
+                break
+            try:
+                os.killpg(child.proc.pid, s)
+            except ProcessLookupError:
+                break
+            child.stop_signal = signal.Signals(s).name
+            try:
+                child.proc.wait(timeout=wait)
+            except subprocess.TimeoutExpired:
+                continue
+        return time.monotonic() - t0
+
+    def stop(self) -> list[str]:
+        """Stop every child; return a list of problems (crashes, unclean stops)."""
+        problems = []
+        for c in reversed(self.children):
+            crashed_before = (not c.stopped_by_us) and c.proc.poll() is not None
+            if c.proc.poll() is None:
+                self.stop_child(c)
+            rc = c.proc.returncode
+            if crashed_before and rc != 0:
+                problems.append(f"{c.name} crashed with exit code {rc}")
+            elif c.stop_signal in ("SIGTERM", "SIGKILL"):
+                problems.append(f"{c.name} ignored SIGINT (needed {c.stop_signal})")
+            elif c.stop_signal == "SIGINT" and rc not in (0, -signal.SIGINT, 130):
+                problems.append(f"{c.name} exited with {rc} on SIGINT")
+            elif "Traceback (most recent call last)" in c.log():
+                problems.append(f"{c.name} printed a traceback")
+        return problems
+
+
+class Probe:
+    """An rclpy node in the test process: subscribes, records, publishes."""
+
+    def __init__(self, domain_id: int, name: str = "test_probe") -> None:
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+
+        self._rclpy = rclpy
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.node = rclpy.create_node(name, context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.messages: dict[str, list[Any]] = defaultdict(list)
+        self.lock = threading.Lock()
+        self._stop = False
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        while not self._stop and self.context.ok():
+            try:
+                self.executor.spin_once(timeout_sec=0.05)
+            except Exception:  # noqa: BLE001 - shutting down
+                if self._stop:
+                    return
+                raise
+
+    def subscribe(self, topic: str, msg_type: type, qos: Any = 10,
+                  keep: int | None = None) -> None:
+        """Record messages of `topic` into `self.messages[topic]` (the last `keep`)."""
+        def cb(msg: Any) -> None:
+            with self.lock:
+                buf = self.messages[topic]
+                buf.append(msg)
+                if keep is not None and len(buf) > keep:
+                    del buf[: len(buf) - keep]
+        self.node.create_subscription(msg_type, topic, cb, qos)
+
+    def count(self, topic: str) -> int:
+        """Number of recorded messages."""
+        with self.lock:
+            return len(self.messages[topic])
+
+    def last(self, topic: str) -> Any:
+        """The newest recorded message, or None."""
+        with self.lock:
+            buf = self.messages[topic]
+            return buf[-1] if buf else None
+
+    def snapshot(self, topic: str) -> list[Any]:
+        """A copy of the recorded messages."""
+        with self.lock:
+            return list(self.messages[topic])
+
+    def topic_types(self) -> dict[str, list[str]]:
+        """The graph's topics and their types, as the probe sees them."""
+        return dict(self.node.get_topic_names_and_types())
+
+    def close(self) -> None:
+        """Stop spinning and shut the context down."""
+        self._stop = True
+        self._thread.join(timeout=2.0)
+        self.node.destroy_node()
+        self._rclpy.try_shutdown(context=self.context)
