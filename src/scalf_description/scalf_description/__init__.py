@@ -1,0 +1,1 @@
+"""SCalf-III robot description: parameters (robot.yaml) and leg kinematics, no rclpy."""

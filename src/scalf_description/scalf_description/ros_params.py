@@ -1,0 +1,145 @@
+"""Node-side helpers shared by every SCalf node (the only rclpy-importing module here).
+
+- `P` describes one parameter: default, description, range; `declare_all` declares a list of
+  them with `ParameterDescriptor`s (ranges enforced by rclpy) and returns their values.
+- `run_node` is the Jazzy `main()` of every node: init, spin inside try, catch
+  KeyboardInterrupt and ExternalShutdownException, and in `finally` destroy the node and
+  `try_shutdown`. A bad configuration (`ConfigError`, a rejected parameter, a missing file)
+  exits with status 2 and one line that names the file or parameter, not a traceback.
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import rclpy
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import (
+    InvalidParameterTypeException,
+    InvalidParameterValueException,
+    ParameterUninitializedException,
+)
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+from scalf_description.params import RobotParams, default_robot_yaml, load_robot_params
+
+
+class ConfigError(Exception):
+    """A configuration problem the user must fix; the message names the file or parameter."""
+
+
+@dataclass(frozen=True)
+class P:
+    """One declared parameter."""
+
+    name: str
+    default: Any
+    description: str
+    lo: float | None = None
+    hi: float | None = None
+    read_only: bool = False
+
+
+def _descriptor(p: P) -> ParameterDescriptor:
+    d = ParameterDescriptor(description=p.description, read_only=p.read_only)
+    if p.lo is not None and p.hi is not None:
+        if isinstance(p.default, bool):
+            pass
+        elif isinstance(p.default, int):
+            d.integer_range = [IntegerRange(from_value=int(p.lo), to_value=int(p.hi), step=0)]
+        elif isinstance(p.default, float):
+            d.floating_point_range = [FloatingPointRange(from_value=float(p.lo),
+                                                         to_value=float(p.hi), step=0.0)]
+    return d
+
+
+def declare_all(node: Node, params: list[P]) -> dict[str, Any]:
+    """Declare every parameter with its descriptor and return {name: value}."""
+    values: dict[str, Any] = {}
+    for p in params:
+        try:
+            values[p.name] = node.declare_parameter(p.name, p.default, _descriptor(p)).value
+        except (InvalidParameterValueException, InvalidParameterTypeException,
+                ParameterUninitializedException) as exc:
+            rng = f" (allowed range [{p.lo}, {p.hi}])" if p.lo is not None else ""
+            raise ConfigError(f"parameter '{p.name}' of node '{node.get_name()}' is invalid"
+                              f"{rng}: {exc}") from None
+        if isinstance(values[p.name], float) and values[p.name] != values[p.name]:
+            raise ConfigError(f"parameter '{p.name}' of node '{node.get_name()}' is NaN")
+    return values
+
+
+def robot_params_param() -> P:
+    """The parameter every node uses to find the one robot parameter file."""
+    return P("robot_params_file", "", "path of the robot parameter file "
+             "(default: share/scalf_description/config/robot.yaml)", read_only=True)
+
+
+def load_robot(path: str) -> RobotParams:
+    """Load the robot parameter file, turning problems into a `ConfigError`."""
+    target = path or str(default_robot_yaml())
+    try:
+        return load_robot_params(target)
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ConfigError(f"robot parameter file '{target}': {exc}") from None
+
+
+def run_node(make_node: Callable[[], Node], spin: Callable[[Node], None] | None = None,
+             args: list[str] | None = None) -> None:
+    """Jazzy main(): init, spin in try, clean shutdown; config errors exit 2 in one line."""
+    try:
+        rclpy.init(args=args)
+    except Exception as exc:  # noqa: BLE001 - rcl reports bad --params-file etc. here
+        print(f"[FATAL] could not start: {exc}".splitlines()[0], file=sys.stderr)
+        sys.exit(2)
+    node = None
+    code = 0
+    try:
+        node = make_node()
+        if spin is None:
+            rclpy.spin(node)
+        else:
+            spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ConfigError as exc:
+        print(f"[FATAL] {exc}", file=sys.stderr)
+        code = 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    if code:
+        sys.exit(code)
+
+
+def spin_events(node: Node) -> None:
+    """Spin with rclpy's EventsExecutor (lowest latency here), else SingleThreadedExecutor."""
+    try:
+        from rclpy.experimental import EventsExecutor
+        executor = EventsExecutor()
+    except ImportError:  # pragma: no cover - older rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        # EventsExecutor.spin() does not return on SIGINT (rclpy 7.1.6, measured): loop on
+        # spin_once so the context's shutdown is seen within 0.1 s.
+        while node.context.ok():
+            executor.spin_once(timeout_sec=0.1)
+    finally:
+        executor.shutdown()
+
+
+def stamp_to_ns(stamp: Any) -> int:
+    """builtin_interfaces/Time -> integer nanoseconds."""
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def ns_to_stamp(ns: int, stamp: Any) -> Any:
+    """Fill a builtin_interfaces/Time from integer nanoseconds and return it."""
+    stamp.sec, stamp.nanosec = divmod(int(ns), 1_000_000_000)
+    return stamp

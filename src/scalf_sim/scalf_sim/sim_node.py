@@ -1,0 +1,325 @@
+"""MuJoCo simulation bridge node: a thin adapter around `scalf_sim.sim_core.SimCore`.
+
+It owns time: every control tick k it publishes /clock, /joint_states, /imu, /foot_contacts,
+/terrain_range and /ground_truth/odom, all stamped t_k = k * control period.
+
+- lockstep (default): after publishing tick k it waits for the /joint_commands whose stamp is
+  t_k, then steps one control period. Runs are reproducible on any machine.
+- realtime: a wall-clock timer steps at the control rate with the newest command.
+
+In both modes nothing steps before the first command (the current tick is re-sent every
+`resend_period` so late joiners see it). After that, if commands stop for longer than
+`command_timeout` (wall time), the sim applies joint damping (tau = -kd * qd), logs an error
+once, and keeps stepping in real time and publishing; a command for the current tick resumes
+normal operation. /disturbance (WrenchStamped, world frame) pushes the torso for
+`disturbance_duration` seconds, starting at its header stamp if that lies in the future.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu, JointState, Range
+from std_srvs.srv import Trigger
+
+from scalf_description.params import JOINT_NAMES
+from scalf_description.ros_params import (
+    ConfigError, P, declare_all, load_robot, ns_to_stamp, robot_params_param, run_node,
+    spin_events, stamp_to_ns)
+from scalf_msgs.msg import FootContacts
+from scalf_sim.sim_core import SimCore
+
+PARAMS = [
+    robot_params_param(),
+    P("world", "flat", "world: flat, slope, rough, pendulum, block", read_only=True),
+    P("slope_deg", 30.0, "slope world: inclination [deg]", 0.0, 45.0, read_only=True),
+    P("friction", 0.8, "slope/rough world: ground friction coefficient [-]", 0.05, 2.0,
+      read_only=True),
+    P("pendulum_mass", 60.0, "pendulum world: bob mass [kg] (paper §3.2)", 1.0, 500.0,
+      read_only=True),
+    P("pendulum_height", 1.4, "pendulum world: pivot height [m] (paper §3.2)", 0.9, 3.0,
+      read_only=True),
+    P("rough_seed", 1, "rough world: random seed [-]", 0, 1_000_000, read_only=True),
+    P("physics_rate", 1000.0, "physics rate [Hz] (>= 1 kHz)", 1000.0, 10000.0, read_only=True),
+    P("control_rate", 500.0, "control rate [Hz]", 50.0, 2000.0, read_only=True),
+    P("mode", "lockstep", "lockstep | realtime", read_only=True),
+    P("command_timeout", 0.5, "wall time without commands before damping [s]", 0.01, 60.0),
+    P("resend_period", 0.2, "re-send the current tick while waiting [s]", 0.01, 10.0),
+    P("damping_kd", 80.0, "joint damping gain of the safe behaviour [N m s/rad]", 0.0, 2000.0),
+    P("disturbance_duration", 0.2, "duration of one /disturbance push [s]", 0.001, 10.0),
+    P("disturbance_max_force", 20000.0, "largest accepted push force [N]", 0.0, 1.0e6),
+    P("imu_gyro_noise", 0.0, "IMU gyro white noise std [rad/s]", 0.0, 1.0),
+    P("imu_accel_noise", 0.0, "IMU accelerometer white noise std [m/s^2]", 0.0, 10.0),
+    P("imu_gyro_bias", 0.0, "IMU gyro constant bias, each axis [rad/s]", -0.5, 0.5),
+    P("imu_accel_bias", 0.0, "IMU accelerometer constant bias, each axis [m/s^2]", -2.0, 2.0),
+    P("imu_orientation_noise", 0.0, "IMU orientation noise std [rad]", 0.0, 0.5),
+    P("spawn", "stand", "spawn pose: stand (home pose) or crouch", read_only=True),
+    P("seed", 0, "random seed of the sensor noise [-]", 0, 2**31 - 1, read_only=True),
+    P("odom_frame", "odom", "world frame id (REP-105)", read_only=True),
+    P("base_frame", "base_link", "torso frame id (REP-105)", read_only=True),
+    P("imu_frame", "imu_link", "IMU frame id", read_only=True),
+    P("range_frame", "range_link", "terrain range sensor frame id", read_only=True),
+    P("stop_after", 0.0, "stop stepping at this sim time, 0 = never [s]", 0.0, 1.0e6),
+]
+
+RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+
+class SimNode(Node):
+    """ROS adapter of SimCore."""
+
+    def __init__(self) -> None:
+        super().__init__("sim")
+        self.p = declare_all(self, PARAMS)
+        if self.p["mode"] not in ("lockstep", "realtime"):
+            raise ConfigError(f"parameter 'mode' must be lockstep or realtime, "
+                              f"got '{self.p['mode']}'")
+        robot = load_robot(self.p["robot_params_file"])
+        world_params = {"flat": {}, "block": {},
+                        "slope": {"slope_deg": self.p["slope_deg"],
+                                  "friction": self.p["friction"]},
+                        "rough": {"seed": self.p["rough_seed"],
+                                  "friction": self.p["friction"]},
+                        "pendulum": {"pendulum_mass": self.p["pendulum_mass"],
+                                     "pivot_height": self.p["pendulum_height"]},
+                        }.get(self.p["world"], {})
+        try:
+            self.core = SimCore(
+                self.p["world"], world_params, robot,
+                physics_dt=1.0 / self.p["physics_rate"],
+                control_dt=1.0 / self.p["control_rate"],
+                imu_noise={"gyro_std": self.p["imu_gyro_noise"],
+                           "accel_std": self.p["imu_accel_noise"],
+                           "gyro_bias": self.p["imu_gyro_bias"],
+                           "accel_bias": self.p["imu_accel_bias"],
+                           "quat_std": self.p["imu_orientation_noise"]},
+                seed=self.p["seed"], spawn=self.p["spawn"])
+        except (ValueError, OSError, TypeError) as exc:
+            raise ConfigError(f"world '{self.p['world']}': {exc}") from None
+        self.period_ns = int(round(1e9 / self.p["control_rate"]))
+        self.tick = 0
+        self.lockstep = self.p["mode"] == "lockstep"
+        self.n = len(JOINT_NAMES)
+        self.tau = np.zeros(self.n)
+        self.first_command = False
+        self.damping = False
+        self.last_cmd_wall = time.monotonic()
+        self.last_pub_wall = 0.0
+        self.pending_push: list[tuple[int, np.ndarray, np.ndarray]] = []
+        self.cmd_index: np.ndarray | None = None
+        self.cmd_names: list[str] = []
+        self.warned: set[str] = set()
+        self.stopped = False
+
+        self.pub_clock = self.create_publisher(Clock, "/clock", RELIABLE)
+        self.pub_js = self.create_publisher(JointState, "/joint_states", RELIABLE)
+        self.pub_imu = self.create_publisher(Imu, "/imu", RELIABLE)
+        self.pub_fc = self.create_publisher(FootContacts, "/foot_contacts", RELIABLE)
+        self.pub_gt = self.create_publisher(Odometry, "/ground_truth/odom", RELIABLE)
+        self.pub_range = self.create_publisher(Range, "/terrain_range", RELIABLE)
+        self.create_subscription(JointState, "/joint_commands", self._on_command, RELIABLE)
+        self.create_subscription(WrenchStamped, "/disturbance", self._on_disturbance, RELIABLE)
+        self.create_service(Trigger, "/sim/release_pendulum", self._on_release)
+        self._alloc_msgs()
+        self.watchdog = self.create_timer(min(0.02, self.p["command_timeout"] / 4),
+                                          self._on_watchdog)
+        if not self.lockstep:
+            self.create_timer(self.period_ns * 1e-9, self._on_realtime_tick)
+        self.get_logger().info(
+            f"world '{self.p['world']}', {self.p['mode']}, physics {self.p['physics_rate']:.0f}"
+            f" Hz, control {self.p['control_rate']:.0f} Hz; waiting for the first command")
+        self._publish()
+
+    # ----------------------------------------------------------------- messages
+    def _alloc_msgs(self) -> None:
+        self.m_clock = Clock()
+        self.m_js = JointState()
+        self.m_js.name = list(JOINT_NAMES)
+        self.m_imu = Imu()
+        self.m_imu.header.frame_id = self.p["imu_frame"]
+        g2, a2 = self.p["imu_gyro_noise"] ** 2, self.p["imu_accel_noise"] ** 2
+        o2 = self.p["imu_orientation_noise"] ** 2
+        self.m_imu.orientation_covariance = [o2, 0.0, 0.0, 0.0, o2, 0.0, 0.0, 0.0, o2]
+        self.m_imu.angular_velocity_covariance = [g2, 0.0, 0.0, 0.0, g2, 0.0, 0.0, 0.0, g2]
+        self.m_imu.linear_acceleration_covariance = [a2, 0.0, 0.0, 0.0, a2, 0.0, 0.0, 0.0, a2]
+        self.m_fc = FootContacts()
+        self.m_fc.header.frame_id = self.p["odom_frame"]
+        self.m_gt = Odometry()
+        self.m_gt.header.frame_id = self.p["odom_frame"]
+        self.m_gt.child_frame_id = self.p["base_frame"]
+        self.m_range = Range()
+        self.m_range.header.frame_id = self.p["range_frame"]
+        self.m_range.radiation_type = Range.INFRARED
+        self.m_range.field_of_view = 0.01
+        self.m_range.min_range = 0.05
+        self.m_range.max_range = 10.0
+
+    def _publish(self) -> None:
+        """Publish every sensor topic for the current tick."""
+        t_ns = self.tick * self.period_ns
+        self.last_pub_wall = time.monotonic()
+        ns_to_stamp(t_ns, self.m_clock.clock)
+        self.pub_clock.publish(self.m_clock)
+        q, qd, eff = self.core.joint_state()
+        ns_to_stamp(t_ns, self.m_js.header.stamp)
+        self.m_js.position = q.tolist()
+        self.m_js.velocity = qd.tolist()
+        self.m_js.effort = eff.tolist()
+        quat, gyro, acc = self.core.imu()
+        im = self.m_imu
+        ns_to_stamp(t_ns, im.header.stamp)
+        im.orientation.w, im.orientation.x, im.orientation.y, im.orientation.z = (
+            float(quat[0]), float(quat[1]), float(quat[2]), float(quat[3]))
+        av, la = im.angular_velocity, im.linear_acceleration
+        av.x, av.y, av.z = float(gyro[0]), float(gyro[1]), float(gyro[2])
+        la.x, la.y, la.z = float(acc[0]), float(acc[1]), float(acc[2])
+        flags, forces = self.core.foot_contacts()
+        ns_to_stamp(t_ns, self.m_fc.header.stamp)
+        self.m_fc.contact = [bool(f) for f in flags]
+        for i in range(4):
+            v = self.m_fc.force[i]
+            v.x, v.y, v.z = float(forces[i][0]), float(forces[i][1]), float(forces[i][2])
+        gt = self.core.ground_truth()
+        m = self.m_gt
+        ns_to_stamp(t_ns, m.header.stamp)
+        pp, po = m.pose.pose.position, m.pose.pose.orientation
+        pp.x, pp.y, pp.z = (float(x) for x in gt.position)
+        po.w, po.x, po.y, po.z = (float(x) for x in gt.quat)
+        tl, ta = m.twist.twist.linear, m.twist.twist.angular
+        tl.x, tl.y, tl.z = (float(x) for x in gt.lin_vel_body)
+        ta.x, ta.y, ta.z = (float(x) for x in gt.ang_vel_body)
+        self.pub_js.publish(self.m_js)
+        self.pub_imu.publish(self.m_imu)
+        self.pub_fc.publish(self.m_fc)
+        self.pub_gt.publish(self.m_gt)
+        ns_to_stamp(t_ns, self.m_range.header.stamp)
+        rng = self.core.terrain_range()
+        self.m_range.range = float(rng) if math.isfinite(rng) else math.inf
+        self.pub_range.publish(self.m_range)
+
+    # ----------------------------------------------------------------- stepping
+    def _step(self, tau: np.ndarray) -> None:
+        t_ns = self.tick * self.period_ns
+        while self.pending_push and self.pending_push[0][0] <= t_ns:
+            _, force, torque = self.pending_push.pop(0)
+            self.core.apply_disturbance(force, torque, self.p["disturbance_duration"])
+        self.core.step_control(tau)
+        self.tick += 1
+        stop_after = self.p["stop_after"]
+        if stop_after > 0.0 and self.tick * self.period_ns >= stop_after * 1e9:
+            self.stopped = True
+        self._publish()
+
+    def _command_to_tau(self, msg: JointState) -> np.ndarray | None:
+        names = list(msg.name)
+        if names != self.cmd_names:
+            try:
+                self.cmd_index = np.array([names.index(j) for j in JOINT_NAMES])
+            except ValueError:
+                self._warn_once("names", f"/joint_commands must name all joints "
+                                f"{list(JOINT_NAMES)}; got {names}: ignored")
+                return None
+            self.cmd_names = names
+        if len(msg.effort) != len(names):
+            self._warn_once("len", "/joint_commands effort length differs from name: ignored")
+            return None
+        tau = np.asarray(msg.effort, dtype=float)[self.cmd_index]
+        if not np.all(np.isfinite(tau)):
+            self._warn_once("nan", "/joint_commands with NaN/inf effort: damping this tick")
+            return self.core.damping_torques(self.p["damping_kd"])
+        return tau
+
+    def _on_command(self, msg: JointState) -> None:
+        if self.stopped:
+            return
+        tau = self._command_to_tau(msg)
+        if tau is None:
+            return
+        stamp = stamp_to_ns(msg.header.stamp)
+        now_ns = self.tick * self.period_ns
+        if self.lockstep and stamp != now_ns:
+            return  # a stale or early command: wait for the one of the current tick
+        self.last_cmd_wall = time.monotonic()
+        if not self.first_command:
+            self.first_command = True
+            self.get_logger().info("first command received: stepping")
+        if self.damping:
+            self.damping = False
+            self.get_logger().info("commands are back: damping released")
+        self.tau = tau
+        if self.lockstep:
+            self._step(tau)
+
+    def _on_realtime_tick(self) -> None:
+        if not self.first_command or self.stopped:
+            return
+        if self.damping:
+            return  # the watchdog steps while damping
+        self._step(self.tau)
+
+    def _on_watchdog(self) -> None:
+        now = time.monotonic()
+        if self.stopped:
+            return
+        if not self.first_command:
+            if now - self.last_pub_wall >= self.p["resend_period"]:
+                self._publish()
+            return
+        if not self.damping and now - self.last_cmd_wall > self.p["command_timeout"]:
+            self.damping = True
+            self.get_logger().error(
+                f"no /joint_commands for {self.p['command_timeout']:.2f} s (wall): applying "
+                f"joint damping kd={self.p['damping_kd']:.0f} N m s/rad and stepping in real "
+                "time until commands return")
+            self._damp_next = now
+        if self.damping:
+            # Real-time pacing while damped: catch up on whole control periods.
+            period = self.period_ns * 1e-9
+            while self._damp_next <= now and not self.stopped:
+                self._step(self.core.damping_torques(self.p["damping_kd"]))
+                self._damp_next += period
+
+    def _on_disturbance(self, msg: WrenchStamped) -> None:
+        f, t = msg.wrench.force, msg.wrench.torque
+        force = np.array([f.x, f.y, f.z])
+        torque = np.array([t.x, t.y, t.z])
+        if not (np.all(np.isfinite(force)) and np.all(np.isfinite(torque))):
+            self.get_logger().warning("/disturbance with NaN/inf rejected")
+            return
+        if np.linalg.norm(force) > self.p["disturbance_max_force"]:
+            self.get_logger().warning(
+                f"/disturbance of {np.linalg.norm(force):.0f} N exceeds "
+                f"disturbance_max_force={self.p['disturbance_max_force']:.0f} N: rejected")
+            return
+        start = max(stamp_to_ns(msg.header.stamp), self.tick * self.period_ns)
+        self.pending_push.append((start, force, torque))
+        self.pending_push.sort(key=lambda x: x[0])
+
+    def _on_release(self, _req: Trigger.Request, resp: Trigger.Response) -> Trigger.Response:
+        try:
+            self.core.release_pendulum()
+            resp.success, resp.message = True, "pendulum released"
+        except (RuntimeError, ValueError) as exc:
+            resp.success, resp.message = False, str(exc)
+        return resp
+
+    def _warn_once(self, key: str, text: str) -> None:
+        if key not in self.warned:
+            self.warned.add(key)
+            self.get_logger().warning(text)
+
+
+def main(args: list[str] | None = None) -> None:
+    """Entry point: `ros2 run scalf_sim sim`."""
+    run_node(SimNode, spin_events, args)
+
+
+if __name__ == "__main__":
+    main()

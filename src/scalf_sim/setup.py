@@ -1,0 +1,25 @@
+"""ament_python set-up of scalf_sim."""
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = "scalf_sim"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/config", glob("config/*.yaml")),
+        ("share/" + package_name + "/mjcf", glob("mjcf/*.xml")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="SCalf developers",
+    maintainer_email="dev@scalf.invalid",
+    description="MuJoCo simulation bridge of the SCalf stack.",
+    license="Apache-2.0",
+    entry_points={"console_scripts": ["sim = scalf_sim.sim_node:main"]},
+)
