@@ -3,10 +3,13 @@
 # environment (native /opt/ros/jazzy when present, else the PyPI wheels in the venv) and the
 # ros2_ws overlay. ROS_DOMAIN_ID is left to you; discovery is limited to localhost unless you
 # set ROS_AUTOMATIC_DISCOVERY_RANGE yourself. Run scripts/setup.sh once first.
+# The ROS and colcon set-up files use unset variables: relax `set -u` while sourcing them.
+case $- in *u*) _scalf_nounset=1; set +u ;; *) _scalf_nounset=0 ;; esac
 _scalf_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 _scalf_venv="${SCALF_VENV:-$_scalf_root/.venv}"
 if [ ! -x "$_scalf_venv/bin/python" ]; then
   echo "scripts/env.sh: no venv at $_scalf_venv; run scripts/setup.sh first" >&2
+  [ "$_scalf_nounset" = 1 ] && set -u
   return 1 2>/dev/null || exit 1
 fi
 if [ -f /opt/ros/jazzy/setup.bash ]; then
@@ -39,3 +42,5 @@ if ! command -v ros2 >/dev/null 2>&1; then
   export PATH="$_scalf_root/scripts/bin:$PATH"
 fi
 unset _scalf_root _scalf_venv
+[ "$_scalf_nounset" = 1 ] && set -u
+unset _scalf_nounset
