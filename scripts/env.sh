@@ -9,7 +9,7 @@ _scalf_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 _scalf_venv="${SCALF_VENV:-$_scalf_root/.venv}"
 if [ ! -x "$_scalf_venv/bin/python" ]; then
   echo "scripts/env.sh: no venv at $_scalf_venv; run scripts/setup.sh first" >&2
-  [ "$_scalf_nounset" = 1 ] && set -u
+  if [ "$_scalf_nounset" = 1 ]; then set -u; fi
   return 1 2>/dev/null || exit 1
 fi
 if [ -f /opt/ros/jazzy/setup.bash ]; then
@@ -42,5 +42,5 @@ if ! command -v ros2 >/dev/null 2>&1; then
   export PATH="$_scalf_root/scripts/bin:$PATH"
 fi
 unset _scalf_root _scalf_venv
-[ "$_scalf_nounset" = 1 ] && set -u
+if [ "$_scalf_nounset" = 1 ]; then set -u; fi
 unset _scalf_nounset

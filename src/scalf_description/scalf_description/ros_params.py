@@ -11,6 +11,7 @@
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 from dataclasses import dataclass
 from typing import Any, Callable
 
@@ -143,3 +144,51 @@ def ns_to_stamp(ns: int, stamp: Any) -> Any:
     """Fill a builtin_interfaces/Time from integer nanoseconds and return it."""
     stamp.sec, stamp.nanosec = divmod(int(ns), 1_000_000_000)
     return stamp
+
+
+def yaml_comments(path: str) -> dict[str, str]:
+    """Map `key` -> its trailing `# comment` in a YAML file (descriptions of parameters)."""
+    out: dict[str, str] = {}
+    try:
+        lines = open(path, encoding="utf-8").read().splitlines()
+    except OSError:
+        return out
+    for line in lines:
+        body, _, comment = line.partition("#")
+        if ":" in body and comment.strip():
+            key = body.split(":", 1)[0].strip()
+            if key and not key.startswith("-"):
+                out[key] = comment.strip()
+    return out
+
+
+def declare_dataclass(node: Node, cls: type, yaml_path: str,
+                      ranges: dict[str, tuple[float, float]] | None = None) -> Any:
+    """Declare one parameter per field of the config dataclass `cls` and build it.
+
+    Defaults come from the dataclass, descriptions from the comments in `yaml_path` (the
+    package's config file, which documents units); `ranges` adds numeric ranges.
+    """
+    import dataclasses
+
+    comments = yaml_comments(yaml_path)
+    ranges = ranges or {}
+    specs = []
+    for f in dataclasses.fields(cls):
+        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+        if isinstance(default, tuple):
+            default = [float(x) for x in default]
+        lo, hi = ranges.get(f.name, (None, None))
+        specs.append(P(f.name, default, comments.get(f.name, f.name), lo, hi))
+    values = declare_all(node, specs)
+    try:
+        return cls(**values)
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"parameters of node '{node.get_name()}': {exc}") from None
+
+
+def share_file(package: str, relative: str) -> str:
+    """Path of an installed file of a package (for default config paths)."""
+    from ament_index_python.packages import get_package_share_directory
+
+    return str(Path(get_package_share_directory(package)) / relative)

@@ -61,6 +61,7 @@ PARAMS = [
     P("imu_accel_bias", 0.0, "IMU accelerometer constant bias, each axis [m/s^2]", -2.0, 2.0),
     P("imu_orientation_noise", 0.0, "IMU orientation noise std [rad]", 0.0, 0.5),
     P("spawn", "stand", "spawn pose: stand (home pose) or crouch", read_only=True),
+    P("spawn_drop", 0.02, "spawn height above the stand pose [m]", 0.0, 1.0, read_only=True),
     P("seed", 0, "random seed of the sensor noise [-]", 0, 2**31 - 1, read_only=True),
     P("odom_frame", "odom", "world frame id (REP-105)", read_only=True),
     P("base_frame", "base_link", "torso frame id (REP-105)", read_only=True),
@@ -100,7 +101,8 @@ class SimNode(Node):
                            "gyro_bias": self.p["imu_gyro_bias"],
                            "accel_bias": self.p["imu_accel_bias"],
                            "quat_std": self.p["imu_orientation_noise"]},
-                seed=self.p["seed"], spawn=self.p["spawn"])
+                seed=self.p["seed"], spawn=self.p["spawn"],
+                spawn_drop=self.p["spawn_drop"])
         except (ValueError, OSError, TypeError) as exc:
             raise ConfigError(f"world '{self.p['world']}': {exc}") from None
         self.period_ns = int(round(1e9 / self.p["control_rate"]))
