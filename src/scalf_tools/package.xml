@@ -12,6 +12,12 @@
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>scalf_msgs</exec_depend>
+  <exec_depend>scalf_description</exec_depend>
+  <exec_depend>scalf_sim</exec_depend>
+  <exec_depend>scalf_estimator</exec_depend>
+  <exec_depend>scalf_vmc</exec_depend>
+  <exec_depend>scalf_gait_fsm</exec_depend>
+  <exec_depend>scalf_planner</exec_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -192,3 +192,40 @@ def share_file(package: str, relative: str) -> str:
     from ament_index_python.packages import get_package_share_directory
 
     return str(Path(get_package_share_directory(package)) / relative)
+
+
+def declare_nested(node: Node, prefix: str, defaults: dict[str, Any],
+                   description: str) -> dict[str, Any]:
+    """Declare every leaf of a nested mapping as `prefix.a.b` and return the nested values.
+
+    `defaults` is the mapping read from the package's own config file (so the file stays the
+    one place that documents each value); --params-file overrides apply as usual.
+    """
+    out: dict[str, Any] = {}
+    for key, value in defaults.items():
+        name = f"{prefix}.{key}"
+        if isinstance(value, dict):
+            out[key] = declare_nested(node, name, value, description)
+        else:
+            if isinstance(value, list) and value and all(isinstance(v, (int, float))
+                                                         for v in value):
+                value = [float(v) for v in value]
+            out[key] = declare_all(node, [P(name, value, f"{description}: {name}")])[name]
+    return out
+
+
+def load_ros_params_section(path: str, section: str) -> dict[str, Any]:
+    """The `section` mapping under `/**` (or any node) `ros__parameters` of a params file."""
+    import yaml
+
+    try:
+        with open(path, encoding="utf-8") as fh:
+            doc = yaml.safe_load(fh)
+    except (OSError, yaml.YAMLError) as exc:
+        raise ConfigError(f"parameter file '{path}': {exc}") from None
+    for value in (doc or {}).values():
+        if isinstance(value, dict) and isinstance(value.get("ros__parameters"), dict):
+            params = value["ros__parameters"]
+            if section in params and isinstance(params[section], dict):
+                return params[section]
+    raise ConfigError(f"parameter file '{path}': no '{section}' mapping under ros__parameters")

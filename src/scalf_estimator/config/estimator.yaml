@@ -1,0 +1,51 @@
+# Parameters of the torso state estimator (scalf_estimator, EstimatorCore).
+# ROS 2 params file: `ros2 run scalf_estimator estimator --ros-args --params-file <this>`;
+# the pure loader scalf_estimator.estimator_core.load_estimator_config() reads it too.
+# Every key is a field of EstimatorConfig (unknown keys are an error). Gravity and the
+# foot radius come from scalf_description/config/robot.yaml, not from here.
+# Noise values are standard deviations; "/sqrt(Hz)" ones are continuous-time densities
+# (variance per step = value^2 * dt), the others are per-sample (500 Hz control tick).
+/**:
+  ros__parameters:
+    # ---- process noise
+    accel_noise: 0.3                 # IMU acceleration white noise [m/s^2/sqrt(Hz)]
+    position_process_noise: 0.002    # extra torso position random walk [m/sqrt(s)]
+    foot_stance_process_noise: 0.01  # stance foot random walk (rolling, compliance) [m/sqrt(s)]
+    foot_swing_process_noise: 10.0   # swing / slipping foot: follows nothing [m/sqrt(s)]
+    # ---- measurement noise
+    foot_position_meas_noise: 0.01   # foot position from kinematics, per axis [m]
+    foot_velocity_meas_noise: 0.1    # torso velocity from a stance leg, per axis [m/s]
+    foot_height_meas_noise: 0.02     # stance foot on the flat-ish ground plane [m]
+    # ---- contact trust
+    low_trust_inflation: 100.0       # noise x (1 + (1 - trust) * this) for stance feet [-]
+    stance_trust_min: 0.1            # trust below this: the foot is a swing foot [-]
+    touchdown_ramp_time: 0.02        # trust ramps 0 -> 1 over this after touch-down [s]
+    foothold_trust_min: 0.5          # trust needed to update a foothold of the plane [-]
+    # ---- slip detection (chi-square gate: each stance leg's velocity vs the other legs')
+    slip_detection: true             # false disables the gate (testing) [-]
+    slip_velocity_noise: 0.05        # spread of a holding foot's velocity, per axis [m/s]
+    slip_chi2_gate: 16.27            # 3 dof, p = 0.001: 2 feet flag above ~0.29 m/s, 4 ~0.23 [-]
+    slip_clear_time: 0.02            # a slip flag clears after passing the gate this long [s]
+    slip_reference_time_constant: 0.1  # IMU/estimate complementary reference, picks culprit [s]
+    height_gate: 0.1                 # no height measurement this far off the plane [m]
+    contact_fault_distance: 0.1      # contact claimed, foot this far from touch-down: fault [m]
+    # ---- IMU sample validation and dropout
+    imu_max_hold_time: 0.05          # hold the last good acceleration at most this long [s]
+    imu_fault_accel_noise: 5.0       # acceleration noise after that (legs carry v) [m/s^2/sqrt(Hz)]
+    imu_quat_norm_tol: 0.1           # reject a quaternion with | |q| - 1 | above this [-]
+    imu_accel_max: 300.0             # reject a specific-force component above this [m/s^2]
+    imu_gyro_max: 40.0               # reject a rate component above this [rad/s]
+    gyro_bias: [0.0, 0.0, 0.0]       # subtracted from the gyro, body frame [rad/s]
+    accel_bias: [0.0, 0.0, 0.0]      # subtracted from the accelerometer, body frame [m/s^2]
+    imu_position_body: [0.0, 0.0, 0.0]  # IMU in base_link, axes aligned; centripetal only [m]
+    # ---- start-up
+    min_stance_feet_ready: 2         # stance feet needed before the filter starts [-]
+    ground_height_init: 0.0          # odom z of the ground under the start pose [m]
+    initial_velocity_std: 0.5        # velocity uncertainty at start (v starts at 0) [m/s]
+    initial_position_std: 0.001      # position uncertainty at start [m]
+    # ---- terrain (virtual slope, paper §2.3.5)
+    terrain_time_constant: 0.1       # first-order low-pass of the slope [s]
+    terrain_prior_weight: 0.001      # ridge pull of the fitted slope to the filtered one [m^2]
+    terrain_roll_prior_ratio: 10.0   # ridge across / along heading (2 feet: pitch line) [-]
+    # ---- timing
+    dt_max: 0.02                     # longer steps are clamped to this [s]

@@ -1,0 +1,717 @@
+"""Torso state estimator core of the SCalf stack (pure Python, no rclpy).
+
+An 18-state linear Kalman filter in the style of the MIT Cheetah / Unitree estimators,
+with the fixes that paper §3.1 asks for (velocity from legs only, frozen in flight, slips):
+
+state x = [p (3), v (3), f_0 .. f_3 (4 x 3)], all in the world frame ``odom`` (REP-105):
+p torso position (base_link origin B), v torso linear velocity, f_i foot i position.
+
+* Prediction: p += v dt + a dt^2 / 2, v += a dt with a = R (f_imu - b_a) + g the IMU
+  specific force rotated to the world by the IMU orientation R, plus gravity g = (0, 0, -g0).
+  Stance feet random-walk slowly; swing and slipping feet get a huge process noise so they
+  follow nothing but their own kinematic measurement and carry no information to the torso.
+  In flight (no stance foot) the filter carries on by IMU prediction alone.
+* Measurements, per foot i, with p_b = foot_in_body(q_i) and J = jacobian(q_i):
+    - relative position  f_i - p = R p_b                      (every foot, also in swing)
+    - body velocity      v = -R (J qd_i + w x p_b)            (stance feet only)
+    - foot height        f_i,z = foot-centre plane at (f_i,x, f_i,y) (stance feet only)
+  The plane is fitted to the last stance positions (footholds) of the four feet, so the
+  height measurement is a flat-ish-terrain (coplanarity) prior that also holds on slopes;
+  feet further than ``height_gate`` from it skip it. Non-finite joint data skip the
+  correction (``joint_fault``).
+* Contact fault: a foot that reports contact but has moved more than
+  ``contact_fault_distance`` from where it was when its stance began (touch-down ramp
+  done) is flagged; it gives no height measurement and no foothold. (A plane residual
+  cannot name the foot: four feet on a 3-parameter plane leave one residual pattern.)
+* Contact trust c_i in [0, 1] (the caller's contact probability, default the contact flag)
+  times an internal ramp-in after touch-down scales the noise of the stance measurements
+  and of the foot random walk by (1 + (1 - c_i) * low_trust_inflation); c_i below
+  ``stance_trust_min`` makes the foot a swing foot. Ramp-out before lift-off comes from the
+  caller (the gait phase is not known here).
+* Slip: each stance leg (past its touch-down ramp) implies a torso velocity
+  u_i = -R (J qd + w x p_b); v - u_i is that foot's world velocity estimate. A foot is
+  inconsistent when the chi-square statistic of u_i against the leave-one-out mean of the
+  other stance legs exceeds ``slip_chi2_gate`` (variance s^2 (1 + 1/(m - 1)), s =
+  ``slip_velocity_noise``). Of the inconsistent feet the one furthest from an IMU-propagated
+  reference velocity (complementary filter: IMU integration at high frequency, the estimate
+  below 1 / ``slip_reference_time_constant``) is flagged, removed, and the test repeated.
+  Comparing feet with each other is not fooled by a slip that has already dragged the torso
+  estimate along; if all feet agree with each other (a hard landing the IMU prediction
+  missed) nobody is flagged. A lone stance foot cannot be judged. A flagged foot is treated
+  as a swing foot; the flag clears after the foot passed for ``slip_clear_time``.
+* Orientation and angular velocity are taken from the IMU (quaternion, gyro minus bias).
+  A rejected IMU sample (``None``, non-finite, a non-unit quaternion, out of range or not
+  newer than the last stamp) is replaced by the last good world acceleration and by the
+  last good angular velocity integrated into the orientation, for at most
+  ``imu_max_hold_time``; after that ``imu_fault`` is set and the prediction uses zero world
+  acceleration with a large acceleration noise, so the legs carry the velocity.
+* Start-up: the filter is not ``ready`` until a valid IMU sample and valid joints arrive
+  together with >= ``min_stance_feet_ready`` (default 2) stance feet. It then initialises
+  the torso at the reset (x, y), with z such that the stance feet touch flat ground at the
+  reset ground height (default 0 m: foot centres at z = foot_radius), zero velocity and
+  the feet from the kinematics. Before that the outputs are placeholders (ready = False).
+
+Height above ground = torso z minus the ground surface under the torso: the foot-centre
+plane at the torso (x, y) minus foot_radius / cos(slope).
+
+Terrain: ``terrain_pitch`` / ``terrain_roll`` are the pitch / roll (REP-103 signs, about
+the yaw-aligned frame's y / x axes) of the ground plane, low-pass filtered: the torso
+attitude that would align the body with the virtual slope of paper §2.3.5. Ground rising
+ahead (uphill) gives a NEGATIVE pitch (nose up), ground rising to the left a positive roll.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from scalf_description.kinematics import LegKinematics
+
+NUM_LEGS = 4
+NUM_STATES = 18
+
+# Bits of scalf_msgs/TorsoState.faults.
+FAULT_NONE = 0
+FAULT_IMU_DROPOUT = 1
+FAULT_CONTACT = 2
+FAULT_SLIP = 4
+
+_P, _V = slice(0, 3), slice(3, 6)
+
+
+@dataclass
+class EstimatorConfig:
+    """Noise parameters and thresholds (see config/estimator.yaml for units and meaning)."""
+
+    accel_noise: float = 0.3
+    position_process_noise: float = 0.002
+    foot_stance_process_noise: float = 0.01
+    foot_swing_process_noise: float = 10.0
+    foot_position_meas_noise: float = 0.01
+    foot_velocity_meas_noise: float = 0.1
+    foot_height_meas_noise: float = 0.02
+    low_trust_inflation: float = 100.0
+    stance_trust_min: float = 0.1
+    touchdown_ramp_time: float = 0.02
+    foothold_trust_min: float = 0.5
+    slip_detection: bool = True
+    slip_velocity_noise: float = 0.05
+    slip_chi2_gate: float = 16.27
+    slip_clear_time: float = 0.02
+    slip_reference_time_constant: float = 0.1
+    height_gate: float = 0.1
+    contact_fault_distance: float = 0.1
+    imu_max_hold_time: float = 0.05
+    imu_fault_accel_noise: float = 5.0
+    imu_quat_norm_tol: float = 0.1
+    imu_accel_max: float = 300.0
+    imu_gyro_max: float = 40.0
+    gyro_bias: Sequence[float] = (0.0, 0.0, 0.0)
+    accel_bias: Sequence[float] = (0.0, 0.0, 0.0)
+    imu_position_body: Sequence[float] = (0.0, 0.0, 0.0)
+    min_stance_feet_ready: int = 2
+    ground_height_init: float = 0.0
+    initial_velocity_std: float = 0.5
+    initial_position_std: float = 0.001
+    terrain_time_constant: float = 0.1
+    terrain_prior_weight: float = 0.001
+    terrain_roll_prior_ratio: float = 10.0
+    dt_max: float = 0.02
+
+    def __post_init__(self) -> None:
+        """Store the 3-vectors as tuples of floats (a params file gives lists)."""
+        for name in ("gyro_bias", "accel_bias", "imu_position_body"):
+            vec = tuple(float(x) for x in getattr(self, name))
+            if len(vec) != 3:
+                raise ValueError(f"{name} must have 3 entries, got {vec}")
+            setattr(self, name, vec)
+
+    @classmethod
+    def from_dict(cls, values: Mapping[str, Any]) -> "EstimatorConfig":
+        """Build from a mapping (e.g. ``ros__parameters``); unknown keys raise ValueError."""
+        known = {f.name for f in fields(cls)}
+        unknown = set(values) - known
+        if unknown:
+            raise ValueError(f"unknown estimator parameters: {sorted(unknown)}")
+        return cls(**dict(values))
+
+
+def default_config_path() -> Path:
+    """Path of the package's ``config/estimator.yaml`` (source tree or installed share)."""
+    src = Path(__file__).resolve().parents[1] / "config" / "estimator.yaml"
+    if src.exists():
+        return src
+    try:
+        from ament_index_python.packages import get_package_share_directory
+
+        return Path(get_package_share_directory("scalf_estimator")) / "config" / "estimator.yaml"
+    except Exception:  # noqa: BLE001 - no ament index: fall back to the source path
+        return src
+
+
+def load_estimator_config(path: str | Path | None = None) -> EstimatorConfig:
+    """Read an estimator ROS 2 params file (``/**: ros__parameters:``) into a config."""
+    import yaml
+
+    with open(path or default_config_path(), encoding="utf-8") as stream:
+        doc = yaml.safe_load(stream)
+    for node in doc.values():
+        if isinstance(node, dict) and "ros__parameters" in node:
+            return EstimatorConfig.from_dict(node["ros__parameters"])
+    raise ValueError(f"{path}: no ros__parameters section")
+
+
+@dataclass
+class EstimatorOutput:
+    """One estimate. World = ``odom``, body = ``base_link``; SI units."""
+
+    t: float
+    ready: bool
+    position: np.ndarray  # torso position, world [m]
+    velocity_world: np.ndarray  # torso linear velocity, world [m/s]
+    velocity_body: np.ndarray  # torso linear velocity, body [m/s]
+    quat_wxyz: np.ndarray  # orientation body -> world (w, x, y, z)
+    angular_velocity_body: np.ndarray  # [rad/s]
+    height_above_ground: float  # torso z minus the ground plane height under it [m]
+    ground_height: float  # ground plane height under the torso, world z [m]
+    terrain_pitch: float  # virtual slope pitch, yaw frame, filtered; uphill < 0 [rad]
+    terrain_roll: float  # virtual slope roll, yaw frame, filtered [rad]
+    stance: np.ndarray  # (4,) bool: feet used as stance measurements
+    trust: np.ndarray  # (4,) effective contact trust used [0..1]
+    slipping: np.ndarray  # (4,) bool: stance foot flagged slipping, de-weighted
+    contact_fault: np.ndarray  # (4,) bool: contact claimed but foot far above the ground
+    foot_position_world: np.ndarray  # (4, 3) [m]
+    foot_velocity_world: np.ndarray  # (4, 3) kinematic foot velocity estimate [m/s]
+    position_covariance: np.ndarray  # (3, 3) [m^2]
+    velocity_covariance: np.ndarray  # (3, 3) world [m^2/s^2]
+    imu_dropout: bool  # this IMU sample was rejected (holding the last good one)
+    imu_fault: bool  # IMU rejected for longer than imu_max_hold_time
+    joint_fault: bool  # joint sample not finite: leg measurements skipped
+    faults: int = field(default=FAULT_NONE)  # bitmask of scalf_msgs/TorsoState FAULT_*
+
+
+def quat_to_matrix(q: np.ndarray) -> np.ndarray:
+    """Rotation matrix of a unit quaternion (w, x, y, z)."""
+    w, x, y, z = q
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def quat_integrate(q: np.ndarray, omega_body: np.ndarray, dt: float) -> np.ndarray:
+    """q * exp(omega dt / 2): integrate a body angular velocity over dt (w, x, y, z)."""
+    angle = float(np.linalg.norm(omega_body)) * dt
+    if angle < 1e-12:
+        return q
+    axis = omega_body / np.linalg.norm(omega_body)
+    s = math.sin(0.5 * angle)
+    dw, dx, dy, dz = math.cos(0.5 * angle), axis[0] * s, axis[1] * s, axis[2] * s
+    w, x, y, z = q
+    out = np.array(
+        [
+            w * dw - x * dx - y * dy - z * dz,
+            w * dx + x * dw + y * dz - z * dy,
+            w * dy - x * dz + y * dw + z * dx,
+            w * dz + x * dy - y * dx + z * dw,
+        ]
+    )
+    return out / np.linalg.norm(out)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """3-vector cross product (cheaper than np.cross for single vectors)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
+
+
+def _build_h_full() -> np.ndarray:
+    """Measurement matrix of every possible row: 12 rel. position, 12 velocity, 4 height."""
+    h = np.zeros((28, NUM_STATES))
+    for i in range(NUM_LEGS):
+        for k in range(3):
+            h[3 * i + k, k] = -1.0
+            h[3 * i + k, 6 + 3 * i + k] = 1.0
+            h[12 + 3 * i + k, 3 + k] = 1.0
+        h[24 + i, 6 + 3 * i + 2] = 1.0
+    return h
+
+
+class EstimatorCore:
+    """18-state torso/feet Kalman filter; call :meth:`update` once per control tick."""
+
+    def __init__(self, robot_params: Any, config: EstimatorConfig | Mapping | None = None):
+        """Take the robot parameters (for the leg kinematics) and an estimator config."""
+        if config is None:
+            config = EstimatorConfig()
+        elif not isinstance(config, EstimatorConfig):
+            config = EstimatorConfig.from_dict(config)
+        self.cfg = config
+        self.kin = LegKinematics(robot_params)
+        self._h_full = _build_h_full()
+        self._mask28 = np.ones(28, dtype=bool)
+        lam = config.terrain_prior_weight
+        self._terrain_lambda = np.diag([lam, lam * config.terrain_roll_prior_ratio])
+        self._r_pos = np.full(12, config.foot_position_meas_noise ** 2)
+        i3 = np.arange(3)
+        self._flat_pp = i3 * (NUM_STATES + 1)
+        self._flat_vv = (i3 + 3) * (NUM_STATES + 1)
+        self._flat_pv = np.concatenate((i3 * NUM_STATES + i3 + 3, (i3 + 3) * NUM_STATES + i3))
+        self._flat_ff = np.arange(6, NUM_STATES) * (NUM_STATES + 1)
+        self._gravity = np.array([0.0, 0.0, -float(robot_params.gravity)])
+        self._foot_radius = float(robot_params.foot_radius)
+        self._r_imu = np.asarray(config.imu_position_body, dtype=float).reshape(3)
+        self.gyro_bias = np.asarray(config.gyro_bias, dtype=float).reshape(3).copy()
+        self.accel_bias = np.asarray(config.accel_bias, dtype=float).reshape(3).copy()
+        self.reset()
+
+    # ------------------------------------------------------------------ set-up
+    def reset(self, initial_xy: Sequence[float] = (0.0, 0.0),
+              ground_height: float | None = None) -> None:
+        """Forget everything; re-initialise at the next contact of enough feet.
+
+        The torso is then placed at ``initial_xy`` with z such that the stance feet touch
+        flat ground at ``ground_height`` (default ``config.ground_height_init``). The IMU
+        bias set by :meth:`set_imu_bias` is kept.
+        """
+        self._init_xy = np.asarray(initial_xy, dtype=float).reshape(2).copy()
+        self._init_ground = (self.cfg.ground_height_init if ground_height is None
+                             else float(ground_height))
+        self.ready = False
+        self.x = np.zeros(NUM_STATES)
+        self.P = np.eye(NUM_STATES)
+        self.t_last: float | None = None
+        # IMU memory
+        self.quat = np.array([1.0, 0.0, 0.0, 0.0])
+        self.R = np.eye(3)
+        self.omega = np.zeros(3)
+        self._f_body = np.zeros(3)
+        self._acc_world_good = np.zeros(3)
+        self._imu_bad_time = 0.0
+        self._imu_stamp: float | None = None
+        # contacts
+        self._stance_time = np.zeros(NUM_LEGS)
+        self.slipping = np.zeros(NUM_LEGS, dtype=bool)
+        self._slip_ok_time = np.zeros(NUM_LEGS)
+        self._v_ref = np.zeros(3)
+        self._anchor = np.zeros((NUM_LEGS, 3))  # foot position when its stance began
+        self._anchor_valid = np.zeros(NUM_LEGS, dtype=bool)
+        # terrain: footholds (world) and plane z = h + g . (xy - c)
+        self.footholds = np.zeros((NUM_LEGS, 3))
+        self.foothold_valid = np.zeros(NUM_LEGS, dtype=bool)
+        self._plane_c = np.zeros(3)  # plane point (x, y, z)
+        self._plane_g_raw = np.zeros(2)  # world gradient dz/dx, dz/dy (last fit)
+        self._plane_g = np.zeros(2)  # low-pass filtered gradient
+        self._plane_valid = False
+
+    def set_imu_bias(self, gyro_bias: Sequence[float] | None = None,
+                     accel_bias: Sequence[float] | None = None) -> None:
+        """Hook for an external bias estimate (body frame, rad/s and m/s^2)."""
+        if gyro_bias is not None:
+            self.gyro_bias = np.asarray(gyro_bias, dtype=float).reshape(3).copy()
+        if accel_bias is not None:
+            self.accel_bias = np.asarray(accel_bias, dtype=float).reshape(3).copy()
+
+    # ------------------------------------------------------------------ helpers
+    def _accept_imu(self, quat: Any, gyro: Any, accel: Any, stamp: float | None) -> bool:
+        """Validate an IMU sample; on success store orientation, rate and specific force."""
+        if quat is None or gyro is None or accel is None:
+            return False
+        if stamp is not None:
+            if not math.isfinite(stamp):
+                return False
+            if self._imu_stamp is not None and stamp <= self._imu_stamp:
+                return False
+        try:
+            q = np.asarray(quat, dtype=float).reshape(4)
+            w = np.asarray(gyro, dtype=float).reshape(3)
+            f = np.asarray(accel, dtype=float).reshape(3)
+        except (TypeError, ValueError):
+            return False
+        sq = float(q @ q)
+        wmax = float(np.abs(w).max())
+        fmax = float(np.abs(f).max())
+        # NaN fails every comparison below, inf fails the bounds
+        tol = self.cfg.imu_quat_norm_tol
+        if not (1.0 - tol) ** 2 <= sq <= (1.0 + tol) ** 2:
+            return False
+        if not (wmax <= self.cfg.imu_gyro_max and fmax <= self.cfg.imu_accel_max):
+            return False
+        n = math.sqrt(sq)
+        if stamp is not None:
+            self._imu_stamp = stamp
+        self.quat = q / n
+        self.R = quat_to_matrix(self.quat)
+        self._f_body = f - self.accel_bias
+        self.omega = w - self.gyro_bias
+        return True
+
+    def _world_accel(self) -> np.ndarray:
+        """World torso acceleration from the accepted specific force.
+
+        With ``imu_position_body`` set, the centripetal part w x (w x r) is removed. The
+        tangential part dw/dt x r is not: a finite-differenced gyro is too noisy (and steps
+        in the rate blow it up), so mount the IMU near B.
+        """
+        f = self._f_body
+        if self._r_imu.any():
+            w = self.omega
+            f = f - _cross(w, _cross(w, self._r_imu))
+        return self.R @ f + self._gravity
+
+    def _leg_measurements(self, q12: np.ndarray, qd12: np.ndarray
+                          ) -> tuple[np.ndarray, np.ndarray]:
+        """World relative foot positions R p_b (4, 3) and body velocities -R(Jqd+w x p_b)."""
+        rel = np.empty((NUM_LEGS, 3))
+        vel = np.empty((NUM_LEGS, 3))
+        for i in range(NUM_LEGS):
+            q3 = q12[3 * i:3 * i + 3]
+            p_b = np.asarray(self.kin.foot_in_body(i, q3), dtype=float)
+            jac = np.asarray(self.kin.jacobian(i, q3), dtype=float)
+            rel[i] = p_b
+            vel[i] = jac @ qd12[3 * i:3 * i + 3] + _cross(self.omega, p_b)
+        rel = rel @ self.R.T
+        vel = -(vel @ self.R.T)
+        return rel, vel
+
+    def _ground_at(self, xy: np.ndarray) -> float:
+        """Height of the foot-centre plane (last fit, unfiltered) at world (x, y)."""
+        return float(self._plane_c[2] + self._plane_g_raw @ (xy - self._plane_c[:2]))
+
+    def _surface_at(self, xy: np.ndarray) -> float:
+        """Ground surface height at (x, y): foot-centre plane minus the foot radius."""
+        g = self._plane_g_raw
+        return self._ground_at(xy) - self._foot_radius * math.sqrt(1.0 + float(g @ g))
+
+    def _fit_plane(self, dt: float) -> None:
+        """Fit z = h + g.(xy - c) to the footholds, with a ridge prior g ~ filtered gradient.
+
+        The prior is set in the yaw-aligned frame and is stiffer across (roll) than along
+        (pitch) the heading, so two diagonal stance feet give the pitch of the line through
+        the front and the hind foot at the current roll estimate.
+        """
+        valid = self.foothold_valid
+        if not valid.any():
+            return
+        pts = self.footholds[valid]
+        c = pts.sum(axis=0) / pts.shape[0]
+        yaw = math.atan2(self.R[1, 0], self.R[0, 0])
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        rot = np.array([[cy, sy], [-sy, cy]])
+        d = (pts[:, :2] - c[:2]) @ rot.T  # yaw-frame offsets
+        lam_m = self._terrain_lambda
+        prior = rot @ self._plane_g if self._plane_valid else np.zeros(2)
+        a = d.T @ d + lam_m
+        b = d.T @ (pts[:, 2] - c[2]) + lam_m @ prior
+        det = a[0, 0] * a[1, 1] - a[0, 1] * a[1, 0]  # > 0: a is SPD (ridge)
+        g = np.array([a[1, 1] * b[0] - a[0, 1] * b[1], a[0, 0] * b[1] - a[1, 0] * b[0]]) / det
+        self._plane_g_raw = rot.T @ g
+        self._plane_c = c
+        if not self._plane_valid:
+            self._plane_g = self._plane_g_raw.copy()
+            self._plane_valid = True
+        else:
+            alpha = dt / (self.cfg.terrain_time_constant + dt) if dt > 0.0 else 0.0
+            self._plane_g += alpha * (self._plane_g_raw - self._plane_g)
+
+    def _terrain_angles(self) -> tuple[float, float]:
+        """Pitch and roll of the filtered ground plane in the yaw-aligned frame."""
+        yaw = math.atan2(self.R[1, 0], self.R[0, 0])
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        gx, gy = self._plane_g
+        slope_fwd = cy * gx + sy * gy
+        slope_left = -sy * gx + cy * gy
+        pitch = -math.atan(slope_fwd)
+        roll = math.atan(slope_left * math.cos(pitch))
+        return pitch, roll
+
+    def _detect_slip(self, vel: np.ndarray, cand: np.ndarray) -> np.ndarray:
+        """Flag the stance feet whose velocity disagrees with the other stance feet.
+
+        ``vel`` are the torso velocities implied by each leg (foot assumed fixed). While two
+        or more candidates remain and one of them fails the chi-square gate against the
+        leave-one-out mean of the others, the failing foot furthest from the IMU-propagated
+        reference velocity is flagged and removed. The test between feet is not biased by
+        how far a slip has already dragged the torso estimate; the reference breaks ties.
+        """
+        cfg = self.cfg
+        out = np.zeros(NUM_LEGS, dtype=bool)
+        left = cand.copy()
+        var = cfg.slip_velocity_noise ** 2
+        while left.sum() >= 2:
+            idx = np.flatnonzero(left)
+            m = idx.size
+            v = vel[idx]
+            dev = v - (v.sum(axis=0) - v) / (m - 1)
+            chi2 = np.einsum("ij,ij->i", dev, dev) / (var * (1.0 + 1.0 / (m - 1)))
+            bad = chi2 > cfg.slip_chi2_gate
+            if not bad.any():
+                break
+            e_ref = v - self._v_ref
+            score = np.where(bad, np.einsum("ij,ij->i", e_ref, e_ref), -1.0)
+            j = idx[int(np.argmax(score))]
+            out[j] = True
+            left[j] = False
+        return out
+
+    def _initialise(self, rel: np.ndarray, stance: np.ndarray) -> None:
+        """Place torso and feet at the first multi-foot contact."""
+        z = self._init_ground + self._foot_radius - float(rel[stance, 2].mean())
+        p = np.array([self._init_xy[0], self._init_xy[1], z])
+        self.x[:] = 0.0
+        self.x[_P] = p
+        self.x[6:] = (p + rel).reshape(12)
+        var = np.full(NUM_STATES, self.cfg.foot_position_meas_noise ** 2)
+        var[_P] = self.cfg.initial_position_std ** 2
+        var[_V] = self.cfg.initial_velocity_std ** 2
+        self.P = np.diag(var)
+        self._v_ref = np.zeros(3)
+        self.footholds[:] = self.x[6:].reshape(4, 3)
+        self.foothold_valid[:] = stance
+        self._plane_valid = False
+        self._fit_plane(0.0)
+        self.ready = True
+
+    # ------------------------------------------------------------------ main step
+    def update(self, t: float, dt: float, imu_quat_wxyz: Any, gyro: Any, accel: Any,
+               joint_q12: Any, joint_qd12: Any, contact_flags4: Any,
+               contact_trust4: Any = None, imu_stamp: float | None = None) -> EstimatorOutput:
+        """Run one predict/correct cycle and return the estimate.
+
+        ``accel`` is the accelerometer's specific force in the body frame (free fall: 0,
+        at rest: +g up). ``contact_trust4`` overrides the contact flags as a per-leg contact
+        probability in [0, 1]. ``imu_stamp`` (optional) rejects IMU samples that are not
+        newer than the last accepted one; an IMU argument of ``None`` means "no new sample".
+        """
+        cfg = self.cfg
+        t = float(t)
+        dt = float(dt)
+        if not math.isfinite(dt) or dt <= 0.0:
+            dt = t - self.t_last if self.t_last is not None else 0.0
+            if not math.isfinite(dt) or dt < 0.0:
+                dt = 0.0
+        dt = min(dt, cfg.dt_max)
+        self.t_last = t
+
+        # --- IMU
+        imu_ok = self._accept_imu(imu_quat_wxyz, gyro, accel, imu_stamp)
+        imu_fault = False
+        if imu_ok:
+            self._imu_bad_time = 0.0
+            acc_world = self._world_accel()
+            self._acc_world_good = acc_world
+            accel_noise = cfg.accel_noise
+        else:
+            self._imu_bad_time += dt
+            self.quat = quat_integrate(self.quat, self.omega, dt)
+            self.R = quat_to_matrix(self.quat)
+            if self._imu_bad_time <= cfg.imu_max_hold_time:
+                acc_world = self._acc_world_good
+                accel_noise = cfg.accel_noise
+            else:
+                imu_fault = True
+                acc_world = np.zeros(3)
+                accel_noise = cfg.imu_fault_accel_noise
+
+        # --- joints
+        try:
+            q12 = np.asarray(joint_q12, dtype=float).reshape(12)
+            qd12 = np.asarray(joint_qd12, dtype=float).reshape(12)
+            joint_ok = bool(np.isfinite(q12).all() and np.isfinite(qd12).all())
+        except (TypeError, ValueError):  # None or a wrong shape
+            q12 = qd12 = np.zeros(12)
+            joint_ok = False
+
+        # --- contact trust with ramp-in after touch-down
+        flags = np.asarray(contact_flags4, dtype=bool).reshape(4)
+        if contact_trust4 is None:
+            trust_in = flags.astype(float)
+        else:
+            trust_in = np.nan_to_num(np.asarray(contact_trust4, dtype=float).reshape(4))
+            trust_in = np.clip(trust_in, 0.0, 1.0)
+        in_contact = trust_in >= cfg.stance_trust_min
+        self._stance_time = np.where(in_contact, self._stance_time + dt, 0.0)
+        if cfg.touchdown_ramp_time > 0.0:
+            ramp = np.clip(self._stance_time / cfg.touchdown_ramp_time, 0.0, 1.0)
+            # the first stance sample already counts a little
+            ramp = np.where(in_contact, np.maximum(ramp, 1e-3), 0.0)
+        else:
+            ramp = in_contact.astype(float)
+        trust = trust_in * ramp
+
+        # --- start-up
+        if not self.ready:
+            if imu_ok and joint_ok and int(in_contact.sum()) >= cfg.min_stance_feet_ready:
+                rel, _ = self._leg_measurements(q12, qd12)
+                self._initialise(rel, in_contact)
+                dt = 0.0  # the state is of this instant: correct only
+            else:
+                return self._output(t, False, np.zeros(4, dtype=bool), trust, np.zeros((4, 3)),
+                                    not imu_ok, imu_fault, not joint_ok,
+                                    np.zeros(4, dtype=bool))
+
+        # --- predict
+        x, P = self.x, self.P
+        x[_P] += x[_V] * dt + 0.5 * dt * dt * acc_world
+        x[_V] += acc_world * dt
+        self._v_ref += acc_world * dt
+        if dt > 0.0:
+            P[0:3, :] += dt * P[3:6, :]
+            P[:, 0:3] += dt * P[:, 3:6]
+            qa = accel_noise ** 2
+            pflat = P.reshape(-1)  # a view: P is C-contiguous
+            pflat[self._flat_pp] += qa * dt ** 3 / 3.0 + cfg.position_process_noise ** 2 * dt
+            pflat[self._flat_vv] += qa * dt
+            pflat[self._flat_pv] += qa * dt ** 2 / 2.0
+
+        slipping_now = np.zeros(NUM_LEGS, dtype=bool)
+        contact_fault = np.zeros(NUM_LEGS, dtype=bool)
+        foot_vel = np.zeros((NUM_LEGS, 3))
+        stance = in_contact.copy()
+        if joint_ok:
+            rel, vel = self._leg_measurements(q12, qd12)
+            foot_vel = x[_V] - vel  # kinematic world foot velocity, with the predicted v
+            # --- slip gate (feet past their touch-down ramp)
+            if cfg.slip_detection:
+                slipping_now = self._detect_slip(vel, stance & (ramp >= 1.0))
+                self._slip_ok_time = np.where(slipping_now, 0.0, self._slip_ok_time + dt)
+                self.slipping = stance & (
+                    slipping_now | (self.slipping & (self._slip_ok_time < cfg.slip_clear_time))
+                )
+            else:
+                self.slipping[:] = False
+            stance = stance & ~self.slipping
+        else:
+            self.slipping &= in_contact
+            stance = stance & ~self.slipping
+
+        # --- foot process noise (after the slip decision, so a slipping foot floats free)
+        inflate = 1.0 + (1.0 - trust) * cfg.low_trust_inflation
+        if dt > 0.0:
+            q_foot = np.where(stance, cfg.foot_stance_process_noise ** 2 * inflate,
+                              cfg.foot_swing_process_noise ** 2) * dt
+            P.reshape(-1)[self._flat_ff] += np.repeat(q_foot, 3)
+
+        # --- correct
+        if joint_ok:
+            feet = x[6:].reshape(4, 3)
+            ground = self._plane_c[2] + (feet[:, :2] - self._plane_c[:2]) @ self._plane_g_raw
+            # contact fault: claimed contact, but the foot left its touch-down point
+            anchored = in_contact & self._anchor_valid
+            moved = feet - self._anchor
+            contact_fault = anchored & (
+                np.einsum("ij,ij->i", moved, moved) > cfg.contact_fault_distance ** 2)
+            use_h = (stance & ~contact_fault & self._plane_valid
+                     & (np.abs(feet[:, 2] - ground) <= cfg.height_gate))
+            mask = self._mask28
+            mask[12:24] = np.repeat(stance, 3)
+            mask[24:] = use_h
+            z = np.concatenate((rel.reshape(12), vel.reshape(12), ground))[mask]
+            r_var = np.concatenate((
+                self._r_pos,
+                np.repeat(cfg.foot_velocity_meas_noise ** 2 * inflate, 3),
+                cfg.foot_height_meas_noise ** 2 * inflate,
+            ))[mask]
+            h = self._h_full[mask]
+            pht = P @ h.T
+            s = h @ pht
+            s.reshape(-1)[:: s.shape[0] + 1] += r_var
+            k = np.linalg.solve(s, pht.T).T
+            x += k @ (z - h @ x)
+            P -= k @ pht.T
+            self.P = P = 0.5 * (P + P.T)
+
+            # --- touch-down anchors, footholds and terrain plane
+            new = stance & (ramp >= 1.0) & ~self._anchor_valid
+            self._anchor[new] = x[6:].reshape(4, 3)[new]
+            self._anchor_valid |= new
+            hold = stance & ~contact_fault & (trust >= cfg.foothold_trust_min)
+            if hold.any():
+                self.footholds[hold] = x[6:].reshape(4, 3)[hold]
+                self.foothold_valid |= hold
+            self._fit_plane(dt)
+            foot_vel = x[_V] - vel
+        self._anchor_valid &= in_contact
+        alpha = dt / (cfg.slip_reference_time_constant + dt)
+        self._v_ref += alpha * (x[_V] - self._v_ref)
+
+        return self._output(t, True, stance, trust, foot_vel, not imu_ok, imu_fault,
+                            not joint_ok, contact_fault)
+
+    def _output(self, t: float, ready: bool, stance: np.ndarray, trust: np.ndarray,
+                foot_vel: np.ndarray, imu_dropout: bool, imu_fault: bool, joint_fault: bool,
+                contact_fault: np.ndarray) -> EstimatorOutput:
+        """Assemble the output dataclass from the current state."""
+        x = self.x
+        if ready:
+            pos = x[_P].copy()
+            vel = x[_V].copy()
+            ground = self._surface_at(pos[:2]) if self._plane_valid else self._init_ground
+            pitch, roll = self._terrain_angles()
+            pcov = self.P[0:3, 0:3].copy()
+            vcov = self.P[3:6, 3:6].copy()
+        else:
+            pos = np.array([self._init_xy[0], self._init_xy[1], self._init_ground])
+            vel = np.zeros(3)
+            ground, pitch, roll = self._init_ground, 0.0, 0.0
+            pcov = np.eye(3) * 1e6
+            vcov = np.eye(3) * 1e6
+        slipping = self.slipping.copy() if ready else np.zeros(NUM_LEGS, dtype=bool)
+        faults = FAULT_NONE
+        if imu_dropout or imu_fault:
+            faults |= FAULT_IMU_DROPOUT
+        if contact_fault.any():
+            faults |= FAULT_CONTACT
+        if slipping.any():
+            faults |= FAULT_SLIP
+        return EstimatorOutput(
+            t=t,
+            ready=ready,
+            position=pos,
+            velocity_world=vel,
+            velocity_body=self.R.T @ vel,
+            quat_wxyz=self.quat.copy(),
+            angular_velocity_body=self.omega.copy(),
+            height_above_ground=float(pos[2] - ground),
+            ground_height=float(ground),
+            terrain_pitch=pitch,
+            terrain_roll=roll,
+            stance=np.asarray(stance, dtype=bool).copy(),
+            trust=np.asarray(trust, dtype=float).copy(),
+            slipping=slipping,
+            contact_fault=np.asarray(contact_fault, dtype=bool).copy(),
+            foot_position_world=x[6:].reshape(4, 3).copy(),
+            foot_velocity_world=np.asarray(foot_vel, dtype=float).copy(),
+            position_covariance=pcov,
+            velocity_covariance=vcov,
+            imu_dropout=imu_dropout,
+            imu_fault=imu_fault,
+            joint_fault=joint_fault,
+            faults=faults,
+        )
+
+
+def contact_trust(force_z4: Any, contact4: Any, f_low: float, f_high: float,
+                  planned_stance4: Any = None, swing_trust: float = 0.3,
+                  out: np.ndarray | None = None) -> np.ndarray:
+    """Per-foot contact trust in [0, 1] from the measured normal load and the gait plan.
+
+    A contact that carries less than `f_low` [N] is no foothold (the foot is lifting or
+    touching down), full trust above `f_high`, linear in between; a contact the gait plans as
+    swing is capped at `swing_trust`. Shared by the node and the in-process harness.
+    """
+    fz = np.asarray(force_z4, dtype=float)
+    trust = out if out is not None else np.empty(4)
+    np.clip((fz - f_low) / max(f_high - f_low, 1e-9), 0.0, 1.0, out=trust)
+    trust *= np.asarray(contact4, dtype=bool)
+    if planned_stance4 is not None:
+        planned = np.asarray(planned_stance4, dtype=bool)
+        np.minimum(trust, np.where(planned, 1.0, swing_trust), out=trust)
+    return trust

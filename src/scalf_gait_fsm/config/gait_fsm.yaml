@@ -1,0 +1,63 @@
+# Gait state machine parameters (scalf_gait_fsm.gait_core.GaitFsmConfig, same names).
+# ROS 2 parameter file (gait_fsm node: --params-file); the pure loader is
+# scalf_gait_fsm.gait_core.load_gait_fsm_config(). SI units, REP-103 frames (z up).
+# "paper" = Chen et al. 2019 (SCalf-III flying trot); "chosen" = the paper gives no value.
+/**:
+  ros__parameters:
+    gravity: 9.81                    # |g| [m/s^2]; eq. 1 with z up (paper's g = -9.8)
+
+    # --- eq. 1 timing per gait. Trot is the same method with H_p = H_to = 0 (§2.3.4).
+    trot_step_frequency: 1.5         # f [Hz], paper §3.3 (trot 2 m/s at 1.5 Hz); t_stand =
+                                     # 1/(2f) = 0.333 s ~ Table 2 T_s = 0.34 s
+    flying_trot_step_frequency: 1.5  # f [Hz], chosen
+    flying_trot_peak_height: 0.02    # H_p [m], Table 1 (>= H_to), chosen: t_sky = 0.109 s
+    flying_trot_takeoff_height: 0.01  # H_to [m], Table 1 (>= 0), chosen: v_to = 0.44 m/s
+
+    # --- cmd_vel limits per gait (stand: 0) [m/s, rad/s]. Paper §3.3: trot 2.0 m/s,
+    # flying trot 3.2 m/s stable; §3.1 uses 0.1 m/s lateral, 0.1 rad/s yaw.
+    trot_vx_max: 2.0
+    trot_vx_min: -0.8                # chosen: walking backwards
+    trot_vy_max: 0.3                 # chosen
+    trot_wz_max: 0.5                 # chosen
+    flying_trot_vx_max: 3.5          # chosen: a little above the paper's 3.2 m/s
+    flying_trot_vx_min: -0.5         # chosen
+    flying_trot_vy_max: 0.3          # chosen
+    flying_trot_wz_max: 0.5          # chosen
+    accel_vx: 1.0                    # [m/s^2] chosen: rate limit of the command
+    accel_vy: 0.5                    # [m/s^2] chosen
+    accel_wz: 1.0                    # [rad/s^2] chosen
+
+    # --- state transitions merged with contact (§2.3.3)
+    early_touchdown_phase: 0.6       # chosen: swing phase from which a contact is a touch-down
+    early_liftoff_debounce: 0.03     # [s] chosen: stance contact lost this long -> swing
+    late_touchdown_wait: 0.0         # [s] chosen: 0 = pure timer at the nominal touch-down
+                                     # (paper); > 0 lets a swing leg wait for contact
+    gain_ramp_time_touchdown: 0.05   # [s] chosen: linear swing -> stance gain ramp
+    gain_ramp_time_liftoff: 0.05     # [s] chosen: linear stance -> swing gain ramp
+
+    # --- start / stop
+    stop_speed: 0.05                 # [m/s, rad/s] chosen: the robot stops below this
+
+    # --- gait transition (§2.3.4, Fig. 6)
+    transition_speed: 1.5            # [m/s] chosen: |(vx, vy)| reduced to this before a switch
+    transition_settle_time: 0.2      # [s] chosen: held at the reduced speed
+    time_accelerator: 1.5            # chosen: clock factor until the next pair touch-down
+    theta_limp: 0.034                # theta_limp [rad], paper §3.3: pitch
+    theta_limr: 0.026                # theta_limr [rad], paper §3.3: roll
+    v_lim: 0.1                       # v_lim [m/s], paper §3.3: velocity fluctuation
+    psi_limp: 0.15                   # psi_limp [rad], paper §3.3: terrain inclination
+    steady_window: 1.0               # [s] chosen: window of the steady-trot conditions
+    attitude_abs_limit: 0.2          # [rad] chosen: |roll|, |pitch| backstop; the switch-down
+                                     # uses the deviation from the window mean against
+                                     # theta_limp / theta_limr, so a steady slope < psi_limp
+                                     # does not force trot
+    safety_debounce: 0.02            # [s] chosen: unsafe this long -> flying trot to trot
+    terrain_sensor_required: false   # chosen: no range reading does not block flying trot
+    safety_in_manual: true           # chosen: the safety switch-down applies to manual too
+
+    # --- auto mode
+    auto_up_speed: 1.8               # [m/s] chosen: trot -> flying trot above (trot max 2.0)
+    auto_down_speed: 1.4             # [m/s] chosen: flying trot -> trot below (hysteresis)
+    auto_stand_speed: 0.02           # [m/s, rad/s] chosen: command at rest
+    auto_stand_delay: 1.0            # [s] chosen: at rest this long -> stand
+    initial_request: "stand"         # stand | trot | flying_trot | auto

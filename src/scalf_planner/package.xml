@@ -1,0 +1,28 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>scalf_planner</name>
+  <version>0.1.0</version>
+  <description>Torso and leg planner of the SCalf stack: z key points, cubic segments,
+    Raibert foot placement, torso targets and terrain adaptation (Chen et al. 2019,
+    eq. 2-6, §2.3.5).</description>
+  <maintainer email="dev@scalf.invalid">SCalf developers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>scalf_msgs</exec_depend>
+  <exec_depend>scalf_description</exec_depend>
+  <exec_depend>scalf_gait_fsm</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,121 @@
+"""In-process harness: the sim core and every controller core in one process, no DDS.
+
+The data flow is the ROS graph's, tick for tick (docs/architecture.md, "Timing"):
+
+    tick k:  sensors_k = sim readings at t_k
+             est_k     = estimator(sensors_k)                      (/odom, /torso_state)
+             tau_k     = vmc(est_k, joints_k, gait_{k-1}, targets_{k-1})  (/joint_commands)
+             gait_k    = fsm(contacts_k, est_k)                    (off the critical path)
+             targets_k = planner(gait_k, est_k)
+             sim.step(tau_k)
+
+The values cross the same conversions the nodes apply (`scalf_vmc.bridge`), so a run here
+and the same run over ROS give the same trajectory. Used for tuning and fast tests.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+from scalf_description.params import RobotParams, load_robot_params
+from scalf_estimator.estimator_core import EstimatorCore, contact_trust, load_estimator_config
+from scalf_sim.sim_core import SimCore
+from scalf_vmc.bridge import StandSupervisor, torso_state_from_estimate
+from scalf_vmc.vmc_core import VmcCore, load_vmc_gains
+
+
+@dataclass
+class TickLog:
+    """What one tick produced (ground truth for evaluation only)."""
+
+    t: float
+    gt_position: np.ndarray
+    gt_quat: np.ndarray
+    gt_vel_world: np.ndarray
+    est_position: np.ndarray
+    est_vel_world: np.ndarray
+    contact: np.ndarray
+    forces: np.ndarray
+    tau: np.ndarray
+    qp_status: str = ""
+    solve_time_us: float = 0.0
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+class InProcessHarness:
+    """SimCore + EstimatorCore + VmcCore (+ gait FSM and planner when given)."""
+
+    def __init__(self, world: str = "flat", world_params: dict | None = None,
+                 robot: RobotParams | None = None, control_rate: float = 500.0,
+                 physics_rate: float = 1000.0, spawn: str = "stand", spawn_drop: float = 0.02,
+                 imu_noise: dict | None = None, seed: int = 0) -> None:
+        self.robot = robot or load_robot_params()
+        self.dt = 1.0 / control_rate
+        self.period_ns = int(round(1e9 / control_rate))
+        self.control_rate = control_rate
+        noise = {"gyro_std": 0.0, "accel_std": 0.0, "gyro_bias": 0.0, "accel_bias": 0.0,
+                 "quat_std": 0.0}  # the sim node's defaults
+        noise.update(imu_noise or {})
+        self.sim = SimCore(world, world_params or {}, self.robot, physics_dt=1.0 / physics_rate,
+                           control_dt=1.0 / control_rate, imu_noise=noise, seed=seed,
+                           spawn=spawn, spawn_drop=spawn_drop)
+        self.est = EstimatorCore(self.robot, load_estimator_config())
+        self.vmc = VmcCore(self.robot, load_vmc_gains())
+        self.supervisor = StandSupervisor(self.robot)
+        self.tick_index = 0
+        self.pushes: list[tuple[int, np.ndarray, float]] = []
+        self.torso_targets = None
+
+    def push(self, t: float, force: np.ndarray, duration: float) -> None:
+        """Schedule a torso push (world frame) at sim time t."""
+        self.pushes.append((int(round(t * 1e9)), np.asarray(force, float), duration))
+
+    def tick(self) -> TickLog:
+        """Run one control tick (see the module docstring)."""
+        t_ns = self.tick_index * self.period_ns
+        t = t_ns * 1e-9
+        q, qd, _eff = self.sim.joint_state()
+        quat, gyro, acc = self.sim.imu()
+        contacts = self.sim.foot_contacts()
+        # dt exactly as the nodes compute it from stamps
+        dt = self.period_ns * 1e-9 if self.tick_index else 1.0 / self.control_rate
+        trust = contact_trust(contacts.force[:, 2], contacts.contact, 30.0, 150.0)  # node defaults
+        out = self.est.update(t, dt, quat, gyro, acc, q, qd, contacts.contact, trust,
+                              imu_stamp=t)
+        rep = None
+        if out.ready:
+            state = torso_state_from_estimate(out.position, out.quat_wxyz, out.velocity_body,
+                                              out.angular_velocity_body,
+                                              out.height_above_ground)
+            tau, rep = self.vmc.compute(state, q, qd, (True,) * 4, None, self.torso_targets,
+                                        dt)
+        else:
+            tau = self.supervisor.hold(q, qd)
+        for when, force, duration in [p for p in self.pushes if p[0] <= t_ns]:
+            self.sim.apply_disturbance(force, np.zeros(3), duration)
+        self.pushes = [p for p in self.pushes if p[0] > t_ns]
+        gt = self.sim.ground_truth()
+        log = TickLog(t=t, gt_position=np.array(gt.position), gt_quat=np.array(gt.quat),
+                      gt_vel_world=np.array(gt.lin_vel_world),
+                      est_position=np.array(out.position), est_vel_world=np.array(
+                          out.velocity_world), contact=np.array(contacts.contact),
+                      forces=np.array(contacts.force), tau=np.array(tau),
+                      qp_status=rep.qp_status if rep else "",
+                      solve_time_us=rep.solve_time_us if rep else 0.0)
+        self.sim.step_control(tau)
+        self.tick_index += 1
+        return log
+
+    def run(self, seconds: float, on_tick: Callable[[TickLog], None] | None = None
+            ) -> list[TickLog]:
+        """Run for `seconds` of sim time; return the per-tick logs."""
+        logs = []
+        for _ in range(int(round(seconds / self.dt))):
+            log = self.tick()
+            if on_tick is not None:
+                on_tick(log)
+            logs.append(log)
+        return logs

@@ -1,0 +1,384 @@
+"""Optimal foot-force distribution, paper eq. 7-9 and 11, generalised to n = 0..4 feet.
+
+    min_x (A x - b)^T S (A x - b) + x^T W x
+    s.t.  |f_x| <= mu f_z, |f_y| <= mu f_z, f_min <= f_z <= f_max   (per stance foot)
+
+x stacks the ground reaction forces ON THE ROBOT of the stance feet (ascending leg index);
+A = [I ... I; [p_1]x ... [p_n]x] with p_i the foot position relative to the COM (eq. 7-9),
+so A x is the net wrench of the contact forces about the COM. b is the virtual wrench of
+eq. 10 plus gravity compensation (eq. 9's G terms, `gravity_compensation`).
+
+All vectors live in one frame, the QP frame: "yaw" (default, H: z along world z, so
+gravity is -z and the friction pyramid is about world z, right for flat ground) or
+"body" (the paper's eq. 9: body frame, gravity terms from the estimated attitude, pyramid
+about body z; on a slope with the torso pitched to the slope (§2.3.5) this approximates the
+slope normal).
+
+Solver: one ProxSuite dense QP per stance count n = 1..4, built and initialised once in
+the constructor; each tick only H, g and the f_z upper bounds are updated and the solve is
+warm-started from the previous result of that QP. For conditioning the QP is solved for
+y = x / force_scale (forces of order 1). The hot path allocates no numpy arrays apart from
+what the proxsuite binding does internally.
+
+The duality-gap check is on: without it a warm start survives a bound-only change with
+stale multipliers (0 iterations, wrong forces). A solve is cold (no initial guess) when
+the stance set of that n changed since its last good solve (the duals belong to other
+feet) or after a failure; a warm solve that does not reach PROXQP_SOLVED is retried once
+cold in the same tick (`cold_retries`): ProxSuite's primal-infeasibility test misfires
+after large warm-started jumps, although this QP is always feasible.
+
+Fallback (still not PROXQP_SOLVED, a non-finite result, non-finite input, or an injected
+failure): the previous solution if it is for the same stance set and at most
+`fallback_hold_ticks` old, else the static split pinv(A) b_static clipped into the cone and
+f_z bounds. `fallback_count` counts these.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import proxsuite
+
+FRAME_YAW = "yaw"
+FRAME_BODY = "body"
+_PQ = proxsuite.proxqp
+_SOLVED = _PQ.QPSolverOutput.PROXQP_SOLVED
+_ROWS_PER_FOOT = 5  # 4 pyramid faces + the f_z bounds
+_LO = -np.inf
+
+
+
+
+
+def gravity_compensation(
+    mass: float,
+    gravity: float,
+    roll: float,
+    pitch: float,
+    frame: str = FRAME_YAW,
+    out: np.ndarray | None = None,
+) -> np.ndarray:
+    """Wrench (6,) the contact forces must add to cancel gravity, COM at the origin.
+
+    Gravity acts at the COM, so it adds no torque about it. In H it is (0, 0, -m g), so the
+    feet add (0, 0, m g). In the body frame (R = Rz Ry Rx, REP-103) gravity is
+    R^T (0, 0, -m g) = m g (sin b, -cos b sin a, -cos b cos a), so the feet add
+    m g (-sin b, cos b sin a, cos b cos a): eq. 9's b_x = F_x - G_x, b_z = F_z + G_z with
+    G_x = m g sin(beta), G_z = m g cos(beta) for g = +9.81 (positive pitch = nose down),
+    plus the roll term G_y the paper drops (it assumes zero roll). `gravity` is |g| > 0.
+    """
+    if out is None:
+        out = np.empty(6)
+    mg = mass * gravity
+    out[3:] = 0.0
+    if frame == FRAME_YAW:
+        out[0] = out[1] = 0.0
+        out[2] = mg
+    elif frame == FRAME_BODY:
+        cb = math.cos(pitch)
+        out[0] = -mg * math.sin(pitch)
+        out[1] = mg * cb * math.sin(roll)
+        out[2] = mg * cb * math.cos(roll)
+    else:
+        raise ValueError(f"unknown QP frame {frame!r} (use {FRAME_YAW!r} or {FRAME_BODY!r})")
+    return out
+
+
+@dataclass
+class QpParams:
+    """Weights and limits of eq. 11. Defaults: config/vmc.yaml explains each value."""
+
+    s_diag: tuple[float, ...] = (10.0, 10.0, 200.0, 10.0, 10.0, 10.0)  # eq. 11 S (Table 2)
+    w_diag: tuple[float, ...] = (0.1, 0.1, 0.1)  # eq. 11 W, per foot (fx, fy, fz) (Table 2)
+    mu: float = 0.55  # eq. 11 mu, pyramid half-width (inscribed in the true cone)
+    f_min: float = 10.0  # eq. 11 f_z >= 0, here >= f_min [N]
+    f_max: float = 6000.0  # upper f_z bound per foot [N] (not in the paper)
+    force_scale: float = 1000.0  # [N] unit of the solved variables (conditioning only)
+    eps_abs: float = 1e-6  # ProxSuite absolute tolerance, in force_scale units
+    max_iter: int = 200  # ProxSuite iteration cap (bounded time on a bad tick)
+    fallback_hold_ticks: int = 10  # reuse the previous solution at most this many ticks
+
+    def validate(self) -> None:
+        """Raise ValueError on inconsistent values."""
+        if len(self.s_diag) != 6 or any(not s > 0.0 for s in self.s_diag):
+            raise ValueError(f"s_diag must be 6 positive numbers, got {self.s_diag}")
+        if len(self.w_diag) != 3 or any(not w > 0.0 for w in self.w_diag):
+            raise ValueError(f"w_diag must be 3 positive numbers, got {self.w_diag}")
+        if not self.mu > 0.0:
+            raise ValueError(f"mu must be > 0, got {self.mu}")
+        if not 0.0 <= self.f_min < self.f_max:
+            raise ValueError(f"need 0 <= f_min < f_max, got {self.f_min}, {self.f_max}")
+        if not self.force_scale > 0.0 or not self.eps_abs > 0.0 or self.max_iter < 1:
+            raise ValueError("force_scale, eps_abs must be > 0 and max_iter >= 1")
+        if self.fallback_hold_ticks < 0:
+            raise ValueError("fallback_hold_ticks must be >= 0")
+
+
+@dataclass(eq=False)
+class QpReport:
+    """Result of one `ForceDistributionQP.solve`. The object and its arrays are reused by
+    the next solve: copy what you keep."""
+
+    status: str  # "solved", "fallback_previous", "fallback_static" or "no_stance"
+    solver_status: str  # ProxSuite status name, "not_run", "non_finite_input", "injected"
+    solve_time_us: float  # ProxSuite solve() only (time.perf_counter_ns)
+    total_time_us: float  # the whole solve() call: build H, g, update, solve, unpack
+    iterations: int  # ProxSuite iterations (0 when not run)
+    forces: np.ndarray  # (4, 3) ground reaction force on the robot per foot [N], QP frame
+    residual: float  # ||A x - b|| of the forces returned [N, N m mixed]
+    n_stance: int
+    fallback_count: int  # cumulative
+
+    @property
+    def solved(self) -> bool:
+        """True if the forces are the QP optimum (no fallback)."""
+        return self.status == "solved"
+
+
+class _Problem:
+    """Buffers and the ProxSuite object of one stance count n."""
+
+    def __init__(self, n: int, p: QpParams) -> None:
+        m = 3 * n
+        self.n = n
+        self.a = np.zeros((6, m))  # geometry A (eq. 7-9)
+        for j in range(n):
+            self.a[0:3, 3 * j:3 * j + 3] = np.eye(3)
+        self.sa = np.zeros((6, m))
+        self.h = np.zeros((m, m))
+        self.h_diag = self.h.reshape(-1)[:: m + 1]  # view on the diagonal
+        self.w = np.tile(np.asarray(p.w_diag, dtype=float), n)
+        self.g = np.zeros(m)
+        self.x = np.zeros(m)  # scaled solution
+        self.xf = np.zeros(m)  # returned forces, stacked [N]
+        self.r = np.zeros(6)
+        c = np.zeros((_ROWS_PER_FOOT * n, m))
+        lo = np.full(_ROWS_PER_FOOT * n, _LO)
+        self.u = np.zeros(_ROWS_PER_FOOT * n)
+        fs = p.force_scale
+        for j in range(n):
+            r0, cx = _ROWS_PER_FOOT * j, 3 * j
+            c[r0 + 0, cx + 0], c[r0 + 0, cx + 2] = 1.0, -p.mu  # f_x - mu f_z <= 0
+            c[r0 + 1, cx + 0], c[r0 + 1, cx + 2] = -1.0, -p.mu  # -f_x - mu f_z <= 0
+            c[r0 + 2, cx + 1], c[r0 + 2, cx + 2] = 1.0, -p.mu  # f_y - mu f_z <= 0
+            c[r0 + 3, cx + 1], c[r0 + 3, cx + 2] = -1.0, -p.mu  # -f_y - mu f_z <= 0
+            c[r0 + 4, cx + 2] = 1.0  # f_min <= f_z <= f_max
+            lo[r0 + 4] = p.f_min / fs
+            self.u[r0 + 4] = p.f_max / fs
+        self.c = c
+        self.qp = _PQ.dense.QP(m, 0, _ROWS_PER_FOOT * n)
+        st = self.qp.settings
+        st.eps_abs = p.eps_abs
+        st.eps_rel = 0.0
+        st.max_iter = p.max_iter
+        st.verbose = False
+        # Needed for warm starts: when only a bound changes (touch-down capacity ramp) the
+        # stale multiplier keeps the dual residual at 0 and ProxSuite would accept the old
+        # iterate in 0 iterations; the duality gap exposes the broken complementarity.
+        st.check_duality_gap = True
+        st.initial_guess = _PQ.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        # Initialise once on the nominal problem: feet under the COM corners, weight share.
+        feet = np.array([[0.5, -0.3, -0.8], [0.5, 0.3, -0.8], [-0.5, -0.3, -0.8],
+                         [-0.5, 0.3, -0.8]])[:n]
+        self.fill_a(feet, range(n))
+        b = np.array([0.0, 0.0, 3.0, 0.0, 0.0, 0.0])
+        self.fill_hg(np.asarray(p.s_diag, dtype=float)[:, None], b)
+        self.qp.init(self.h, self.g, None, None, self.c, lo, self.u)
+        self.qp.solve()
+        self.last_mask: tuple[bool, ...] | None = None
+
+    def fill_a(self, feet: np.ndarray, legs) -> None:
+        """Torque rows of A: [p_j]x for each stance foot (positions relative to the COM)."""
+        a = self.a
+        for j, leg in enumerate(legs):
+            px, py, pz = float(feet[leg, 0]), float(feet[leg, 1]), float(feet[leg, 2])
+            k = 3 * j
+            a[3, k + 1], a[3, k + 2] = -pz, py
+            a[4, k + 0], a[4, k + 2] = pz, -px
+            a[5, k + 0], a[5, k + 1] = -py, px
+
+    def fill_hg(self, s_col: np.ndarray, b_scaled: np.ndarray) -> None:
+        """H = A^T S A + W, g = -A^T S b (the 1/2 x^T H x + g^T x form, factor 2 dropped)."""
+        np.multiply(s_col, self.a, out=self.sa)
+        np.matmul(self.a.T, self.sa, out=self.h)
+        np.add(self.h_diag, self.w, out=self.h_diag)
+        np.matmul(b_scaled, self.sa, out=self.g)
+        np.negative(self.g, out=self.g)
+
+
+class ForceDistributionQP:
+    """Eq. 11 for any set of stance feet, solved with ProxSuite (see the module docstring)."""
+
+    def __init__(self, params: QpParams | None = None) -> None:
+        self.params = params if params is not None else QpParams()
+        self.params.validate()
+        p = self.params
+        self._s_col = np.asarray(p.s_diag, dtype=float).reshape(6, 1)
+        self._fs = float(p.force_scale)
+        self._inv_fs = 1.0 / self._fs
+        # One problem per stance count; index 0 unused (no stance foot: nothing to solve).
+        self._problems: tuple[_Problem | None, ...] = (None,) + tuple(
+            _Problem(n, p) for n in range(1, 5)
+        )
+        self._b_scaled = np.zeros(6)
+        self._prev = np.zeros((4, 3))
+        self._prev_mask: tuple[bool, ...] | None = None
+        self._ticks_since_good = 0
+        self._inject = 0
+        self.fallback_count = 0
+        self.solve_count = 0
+        self.cold_retries = 0  # warm solves that failed and were redone cold
+        self.report = QpReport("no_stance", "not_run", 0.0, 0.0, 0, np.zeros((4, 3)), 0.0, 0, 0)
+
+    def qp_object(self, n: int) -> object:
+        """The ProxSuite QP used for n stance feet (1..4); the same object every tick."""
+        prob = self._problems[n]
+        if prob is None:
+            raise ValueError("no QP for 0 stance feet")
+        return prob.qp
+
+    def fail_next(self, count: int = 1) -> None:
+        """Treat the next `count` solves as failed (tests of the fallback path)."""
+        self._inject = int(count)
+
+    def solve(
+        self,
+        feet: np.ndarray,
+        stance_mask,
+        b: np.ndarray,
+        capacity: np.ndarray | None = None,
+        b_static: np.ndarray | None = None,
+    ) -> QpReport:
+        """Distribute the wrench b (6,) over the stance feet.
+
+        feet: (4, 3) foot positions relative to the COM in the QP frame [m];
+        stance_mask: 4 booleans; capacity: (4,) in [0, 1] scaling each foot's f_z range
+        f_min + c (f_max - f_min) (gain ramp on touch-down; default 1); b_static: wrench of
+        the static fallback split (default b). Returns the reused `report`."""
+        t_start = time.perf_counter_ns()
+        rep = self.report
+        forces = rep.forces
+        forces.fill(0.0)
+        mask = (bool(stance_mask[0]), bool(stance_mask[1]), bool(stance_mask[2]),
+                bool(stance_mask[3]))
+        legs = [i for i in range(4) if mask[i]]
+        n = len(legs)
+        rep.n_stance = n
+        rep.iterations = 0
+        rep.solve_time_us = 0.0
+        if n == 0:
+            rep.status, rep.solver_status, rep.residual = "no_stance", "not_run", 0.0
+            self._remember(mask, forces)
+            rep.fallback_count = self.fallback_count
+            rep.total_time_us = (time.perf_counter_ns() - t_start) * 1e-3
+            return rep
+        prob = self._problems[n]
+        assert prob is not None
+        p = self.params
+        prob.fill_a(feet, legs)
+        np.multiply(b, self._inv_fs, out=self._b_scaled)
+        prob.fill_hg(self._s_col, self._b_scaled)
+        span = (p.f_max - p.f_min) * self._inv_fs
+        fmin = p.f_min * self._inv_fs
+        for j, leg in enumerate(legs):
+            c = 1.0 if capacity is None else min(1.0, max(0.0, float(capacity[leg])))
+            prob.u[_ROWS_PER_FOOT * j + 4] = fmin + c * span
+
+        ok = False
+        finite_in = math.isfinite(float(prob.h.sum()) + float(prob.g.sum()))
+        if self._inject > 0:
+            self._inject -= 1
+            rep.solver_status = "injected"
+        elif not finite_in:
+            rep.solver_status = "non_finite_input"
+        else:
+            cold = prob.last_mask != mask  # the duals belong to other feet: start afresh
+            ok = self._run(prob, cold, first=True)
+            if not ok and not cold:
+                # The QP is strictly convex and structurally feasible (f_x = f_y = 0,
+                # f_z = f_min is always feasible), so PRIMAL_INFEASIBLE or a stall after a
+                # warm start is a solver artefact (ProxSuite's infeasibility test misfires
+                # after large problem changes): retry once from scratch.
+                self.cold_retries += 1
+                ok = self._run(prob, True, first=False)
+            prob.last_mask = mask if ok else None
+        self.solve_count += 1
+
+        if ok:
+            rep.status = "solved"
+            for j, leg in enumerate(legs):
+                forces[leg, 0] = prob.x[3 * j] * self._fs
+                forces[leg, 1] = prob.x[3 * j + 1] * self._fs
+                forces[leg, 2] = prob.x[3 * j + 2] * self._fs
+            self._remember(mask, forces)
+        else:
+            self.fallback_count += 1
+            self._fallback(prob, legs, mask, b if b_static is None else b_static, capacity)
+            self._ticks_since_good += 1
+        # Residual of the returned forces in physical units.
+        for j, leg in enumerate(legs):
+            prob.xf[3 * j:3 * j + 3] = forces[leg]
+        np.matmul(prob.a, prob.xf, out=prob.r)
+        np.subtract(prob.r, b, out=prob.r)
+        res = float(np.sqrt(np.dot(prob.r, prob.r)))
+        rep.residual = res if math.isfinite(res) else math.inf
+        rep.fallback_count = self.fallback_count
+        rep.total_time_us = (time.perf_counter_ns() - t_start) * 1e-3
+        return rep
+
+    # ------------------------------------------------------------------ internals
+    def _run(self, prob: _Problem, cold: bool, first: bool) -> bool:
+        """One ProxSuite solve (cold: no initial guess); fills report and prob.x."""
+        rep = self.report
+        qp = prob.qp
+        # ProxSuite applies the initial-guess mode in update() (a cold mode resets the
+        # iterates and proximal parameters there), so set it before updating.
+        if cold:
+            qp.settings.initial_guess = _PQ.InitialGuess.NO_INITIAL_GUESS
+        qp.update(H=prob.h, g=prob.g, u=prob.u, update_preconditioner=False)
+        t0 = time.perf_counter_ns()
+        qp.solve()
+        t1 = time.perf_counter_ns()
+        if cold:
+            qp.settings.initial_guess = _PQ.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        info = qp.results.info
+        us = (t1 - t0) * 1e-3
+        rep.solve_time_us = us if first else rep.solve_time_us + us
+        rep.iterations = int(info.iter) if first else rep.iterations + int(info.iter)
+        rep.solver_status = info.status.name
+        np.copyto(prob.x, qp.results.x)  # results.x is a view into solver memory
+        return info.status == _SOLVED and math.isfinite(float(prob.x.sum()))
+
+    def _remember(self, mask: tuple[bool, ...], forces: np.ndarray) -> None:
+        np.copyto(self._prev, forces)
+        self._prev_mask = mask
+        self._ticks_since_good = 0
+
+    def _fallback(self, prob: _Problem, legs, mask, b_static, capacity) -> None:
+        """Previous solution if valid, else pinv(A) b_static clipped into the cone."""
+        rep = self.report
+        forces = rep.forces
+        if (
+            self._prev_mask == mask
+            and self._ticks_since_good < self.params.fallback_hold_ticks
+            and math.isfinite(float(self._prev.sum()))
+        ):
+            np.copyto(forces, self._prev)
+            rep.status = "fallback_previous"
+            return
+        rep.status = "fallback_static"
+        bs = np.asarray(b_static, dtype=float)
+        if not np.all(np.isfinite(bs)) or not np.all(np.isfinite(prob.a)):
+            forces.fill(0.0)  # nothing trustworthy: no stance force
+            return
+        x = np.linalg.pinv(prob.a) @ bs  # rare path: allocation is fine here
+        p = self.params
+        for j, leg in enumerate(legs):
+            c = 1.0 if capacity is None else min(1.0, max(0.0, float(capacity[leg])))
+            fz = min(max(float(x[3 * j + 2]), p.f_min), p.f_min + c * (p.f_max - p.f_min))
+            lim = p.mu * fz
+            forces[leg, 0] = min(max(float(x[3 * j]), -lim), lim)
+            forces[leg, 1] = min(max(float(x[3 * j + 1]), -lim), lim)
+            forces[leg, 2] = fz

@@ -1,0 +1,90 @@
+"""Estimator against ground truth: sim + estimator over ROS, IMU noise on.
+
+The test's own PD commander holds a stand; the test pushes the robot sideways, then lifts it
+with an upward push so it leaves the ground (a ballistic phase) and lands again.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from harness import wait_for
+from ros_helpers import PdCommander
+from scalf_msgs.msg import FootContacts, TorsoState
+
+QOS = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def _ns(msg) -> int:
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+def _rpy(q) -> tuple[float, float, float]:
+    from scipy.spatial.transform import Rotation
+    return tuple(Rotation.from_quat([q.x, q.y, q.z, q.w]).as_euler("xyz"))
+
+
+def _world_vel(msg: Odometry) -> np.ndarray:
+    from scipy.spatial.transform import Rotation
+    q = msg.pose.pose.orientation
+    v = msg.twist.twist.linear
+    return Rotation.from_quat([q.x, q.y, q.z, q.w]).apply([v.x, v.y, v.z])
+
+
+def test_estimator_tracks_ground_truth_through_push_and_flight(graph, probe) -> None:
+    """Horizontal velocity RMS <= 0.10 m/s, height <= 2 cm, roll/pitch <= 0.5 deg.
+
+    Height is the estimated height above ground (/torso_state) against the ground-truth torso
+    z on flat ground at z = 0; /odom z itself may drift slowly (REP-105 allows it).
+    """
+    graph.start("scalf_sim", "sim", params={
+        "imu_gyro_noise": 0.01, "imu_accel_noise": 0.2, "imu_orientation_noise": 0.002,
+        "seed": 3, "command_timeout": 1.0})
+    graph.start("scalf_estimator", "estimator")
+    for topic, typ in (("/odom", Odometry), ("/ground_truth/odom", Odometry),
+                       ("/torso_state", TorsoState), ("/foot_contacts", FootContacts)):
+        probe.subscribe(topic, typ, QOS)
+    cmd = PdCommander(probe)
+    wait_for(lambda: probe.count("/odom") > 0, 30.0, "the estimator to become ready")
+    wait_for(lambda: cmd.count >= 500, 60.0, "1 s of standing")
+    push = probe.node.create_publisher(WrenchStamped, "/disturbance", QOS)
+    w = WrenchStamped()
+    w.wrench.force.y = 700.0  # a PD stand tips over at ~2 kN
+    push.publish(w)
+    n0 = cmd.count
+    wait_for(lambda: cmd.count >= n0 + 750, 60.0, "1.5 s after the lateral push")
+    w = WrenchStamped()
+    w.wrench.force.z = 300.0 * 9.81 * 1.6  # lift: net 0.6 g up for 0.2 s
+    push.publish(w)
+    n1 = cmd.count
+    wait_for(lambda: cmd.count >= n1 + 1000, 60.0, "2 s of flight and landing")
+    gt = {_ns(m): m for m in probe.snapshot("/ground_truth/odom")}
+    est = {_ns(m): m for m in probe.snapshot("/odom")}
+    hag = {_ns(m): m.height_above_ground for m in probe.snapshot("/torso_state")}
+    stamps = sorted(set(gt) & set(est))
+    assert len(stamps) > 1500
+    # A real ballistic phase happened: every foot off the ground at once.
+    fc = probe.snapshot("/foot_contacts")
+    airborne = [m for m in fc if not any(m.contact)]
+    assert len(airborne) * 0.002 >= 0.1, f"only {len(airborne)} airborne ticks"
+    dv, dz, dang = [], [], []
+    for s in stamps:
+        g, e = gt[s], est[s]
+        dv.append((_world_vel(g) - _world_vel(e))[:2])
+        dz.append(g.pose.pose.position.z - hag[s])  # flat ground at z = 0
+        rg, re_ = _rpy(g.pose.pose.orientation), _rpy(e.pose.pose.orientation)
+        dang.append(max(abs(rg[0] - re_[0]), abs(rg[1] - re_[1])))
+    rms_v = float(np.sqrt(np.mean(np.sum(np.square(dv), axis=1))))
+    max_dz = float(np.max(np.abs(dz)))
+    max_ang = math.degrees(float(np.max(dang)))
+    print(f"estimator vs ground truth: horizontal velocity RMS {rms_v:.4f} m/s, "
+          f"max height error {max_dz * 100:.2f} cm, max roll/pitch error {max_ang:.3f} deg, "
+          f"{len(airborne)} airborne ticks, {len(stamps)} ticks")
+    assert rms_v <= 0.10
+    assert max_dz <= 0.02
+    assert max_ang <= 0.5

@@ -1,0 +1,298 @@
+"""Unit tests of scalf_vmc.qp: the eq. 11 force-distribution QP (ProxSuite)."""
+from __future__ import annotations
+
+import itertools
+import time
+
+import numpy as np
+import pytest
+
+from scalf_vmc import qp as qp_mod
+from scalf_vmc.qp import ForceDistributionQP, QpParams, gravity_compensation
+
+MASS, G = 300.0, 9.81
+# Home stance feet relative to B (robot.yaml: hips +-0.55, +-0.30, -0.06; foot at
+# (0, +-L0, -0.71) in the leg frame).
+HOME_FEET = np.array([
+    [0.55, -0.345, -0.77],
+    [0.55, 0.345, -0.77],
+    [-0.55, -0.345, -0.77],
+    [-0.55, 0.345, -0.77],
+])
+MASKS = [m for m in itertools.product((False, True), repeat=4) if any(m)]
+
+
+def build_a(feet: np.ndarray, mask) -> np.ndarray:
+    """Reference A of eq. 7-9 (6 x 3n) built independently of the solver."""
+    cols = []
+    for i in range(4):
+        if mask[i]:
+            px, py, pz = feet[i]
+            skew = np.array([[0.0, -pz, py], [pz, 0.0, -px], [-py, px, 0.0]])
+            cols.append(np.vstack([np.eye(3), skew]))
+    return np.hstack(cols)
+
+
+def stacked(forces: np.ndarray, mask) -> np.ndarray:
+    return np.concatenate([forces[i] for i in range(4) if mask[i]])
+
+
+def random_problem(rng: np.random.Generator):
+    feet = HOME_FEET + rng.uniform(-0.15, 0.15, size=(4, 3))
+    mask = MASKS[rng.integers(len(MASKS))]
+    b = gravity_compensation(MASS, G, 0.0, 0.0) + rng.normal(size=6) * [
+        1500.0, 1500.0, 1500.0, 600.0, 600.0, 400.0]
+    return feet, mask, b
+
+
+def test_gravity_compensation_signs() -> None:
+    """Feet must push up by m g; in the body frame of a nose-down pitched torso (REP-103
+    pitch > 0) gravity has a +x component, so the feet must add -m g sin(pitch) in x."""
+    np.testing.assert_allclose(gravity_compensation(MASS, G, 0.2, 0.3, "yaw"),
+                               [0, 0, MASS * G, 0, 0, 0])
+    roll, pitch = 0.1, 0.2
+    bb = gravity_compensation(MASS, G, roll, pitch, "body")
+    # Independent: rotate world gravity into the body with R = Rz Ry Rx.
+    ca, sa, cb, sb = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch)
+    rx = np.array([[1, 0, 0], [0, ca, -sa], [0, sa, ca]])
+    ry = np.array([[cb, 0, sb], [0, 1, 0], [-sb, 0, cb]])
+    gravity_body = (ry @ rx).T @ np.array([0.0, 0.0, -MASS * G])
+    np.testing.assert_allclose(bb[:3], -gravity_body, atol=1e-9)
+    assert bb[0] < 0.0
+    np.testing.assert_allclose(bb[3:], 0.0)
+
+
+def test_random_problems_satisfy_cone_and_bounds() -> None:
+    """On random geometries / wrenches / stance sets the solution is solved and lies in the
+    pyramid and the f_z bounds; swing feet get zero force. The wrenches are large enough
+    that the constraints are active in many of the problems (checked), so the test would
+    catch a solver that ignored them."""
+    params = QpParams()
+    solver = ForceDistributionQP(params)
+    rng = np.random.default_rng(42)
+    tol = 1e-3  # [N]; eps_abs = 1e-6 kN
+    n_active = 0
+    for _ in range(300):
+        feet, mask, b = random_problem(rng)
+        rep = solver.solve(feet, mask, b)
+        assert rep.status == "solved", rep.solver_status
+        f = rep.forces
+        for i in range(4):
+            if not mask[i]:
+                np.testing.assert_array_equal(f[i], 0.0)
+                continue
+            fx, fy, fz = f[i]
+            assert abs(fx) <= params.mu * fz + tol
+            assert abs(fy) <= params.mu * fz + tol
+            assert params.f_min - tol <= fz <= params.f_max + tol
+        # Would the unconstrained weighted least squares have left the feasible set?
+        a = build_a(feet, mask)
+        s = np.diag(params.s_diag)
+        w = np.diag(np.tile(params.w_diag, sum(mask)))
+        x_ls = np.linalg.solve(a.T @ s @ a + w, a.T @ s @ b).reshape(-1, 3)
+        if np.any(np.abs(x_ls[:, :2]).max(axis=1) > params.mu * x_ls[:, 2]) or np.any(
+                x_ls[:, 2] < params.f_min):
+            n_active += 1
+    assert n_active >= 30, f"only {n_active} problems had active constraints"
+    assert solver.fallback_count == 0
+
+
+@pytest.mark.parametrize("mask", [(True, True, True, True), (False, True, True, False),
+                                  (True, False, False, True), (True, True, True, False),
+                                  (False, False, True, False)])
+def test_inactive_cone_matches_weighted_least_squares(mask) -> None:
+    """With no constraint active the QP optimum is x = (A^T S A + W)^-1 A^T S b."""
+    params = QpParams()
+    solver = ForceDistributionQP(params)
+    rng = np.random.default_rng(7)
+    n = sum(mask)
+    checked = 0
+    for _ in range(20):
+        feet = HOME_FEET + rng.uniform(-0.05, 0.05, size=(4, 3))
+        b = gravity_compensation(MASS, G, 0.0, 0.0) + rng.normal(size=6) * [
+            60.0, 60.0, 300.0, 20.0, 20.0, 20.0]
+        a = build_a(feet, mask)
+        s = np.diag(params.s_diag)
+        w = np.diag(np.tile(params.w_diag, n))
+        x_ls = np.linalg.solve(a.T @ s @ a + w, a.T @ s @ b)
+        f_ls = x_ls.reshape(-1, 3)
+        margin = params.mu * f_ls[:, 2] - np.abs(f_ls[:, :2]).max(axis=1)
+        if np.any(margin < 1.0) or np.any(f_ls[:, 2] < params.f_min + 1.0) or np.any(
+                f_ls[:, 2] > params.f_max - 1.0):
+            continue  # a constraint would be active: not this test's case
+        rep = solver.solve(feet, mask, b)
+        assert rep.status == "solved"
+        np.testing.assert_allclose(stacked(rep.forces, mask), x_ls, atol=2e-3)
+        r = a @ x_ls - b
+        assert rep.residual == pytest.approx(float(np.linalg.norm(r)), abs=1e-2)
+        checked += 1
+    assert checked >= 10
+
+
+def test_home_stance_static_equilibrium() -> None:
+    """4 feet, zero virtual wrench, gravity compensation only: sum f = m g up and
+    sum p x f = 0 about the COM (up to the W regularisation shrink, 1.25e-4 m g here)."""
+    solver = ForceDistributionQP()
+    b = gravity_compensation(MASS, G, 0.0, 0.0)
+    rep = solver.solve(HOME_FEET, (True,) * 4, b)
+    assert rep.status == "solved"
+    f = rep.forces
+    total = f.sum(axis=0)
+    np.testing.assert_allclose(total[:2], 0.0, atol=1e-3)
+    assert total[2] == pytest.approx(MASS * G, abs=1.0)  # shrink ~0.37 N
+    torque = np.cross(HOME_FEET, f).sum(axis=0)
+    np.testing.assert_allclose(torque, 0.0, atol=1e-2)
+    np.testing.assert_allclose(f[:, 2], MASS * G / 4, rtol=1e-3)
+
+
+def test_injected_failure_takes_fallback_and_counts() -> None:
+    """An injected failure reuses the previous solution (same stance set); with a new
+    stance set it takes the static pinv split clipped into the cone."""
+    params = QpParams()
+    solver = ForceDistributionQP(params)
+    b = gravity_compensation(MASS, G, 0.0, 0.0) + np.array([200.0, 0, 0, 0, 100.0, 0])
+    good = solver.solve(HOME_FEET, (True,) * 4, b).forces.copy()
+    solver.fail_next()
+    rep = solver.solve(HOME_FEET, (True,) * 4, b + 50.0)
+    assert rep.status == "fallback_previous" and rep.solver_status == "injected"
+    assert rep.fallback_count == solver.fallback_count == 1
+    np.testing.assert_array_equal(rep.forces, good)
+
+    mask = (False, True, True, False)
+    solver.fail_next()
+    b_big = b + np.array([5000.0, 0, 0, 0, 0, 0])  # pinv alone would leave the cone
+    rep = solver.solve(HOME_FEET, mask, b_big)
+    assert rep.status == "fallback_static"
+    assert solver.fallback_count == 2
+    f = rep.forces
+    np.testing.assert_array_equal(f[[0, 3]], 0.0)
+    for i in (1, 2):
+        assert abs(f[i, 0]) <= params.mu * f[i, 2] + 1e-9
+        assert abs(f[i, 1]) <= params.mu * f[i, 2] + 1e-9
+        assert params.f_min <= f[i, 2] <= params.f_max
+    assert f[1, 0] == pytest.approx(params.mu * f[1, 2])  # clipped
+    # Next tick the solver is used again and succeeds.
+    assert solver.solve(HOME_FEET, mask, b).status == "solved"
+    assert solver.fallback_count == 2
+
+
+def test_real_solver_failure_and_non_finite_input() -> None:
+    """A solver that stops at max_iter reports it and falls back; NaN input never reaches
+    the solver and takes the fallback too."""
+    solver = ForceDistributionQP(QpParams(max_iter=1))
+    b = gravity_compensation(MASS, G, 0.0, 0.0) + np.array([2000.0, 1500.0, 0, 500, 0, 0])
+    rep = solver.solve(HOME_FEET, (True,) * 4, b)
+    assert rep.solver_status == "PROXQP_MAX_ITER_REACHED"
+    assert rep.status == "fallback_static" and solver.fallback_count == 1
+    assert np.all(np.isfinite(rep.forces))
+    rep = solver.solve(HOME_FEET, (True,) * 4, b)
+    assert rep.status == "fallback_static" and solver.fallback_count == 2
+
+    ok = ForceDistributionQP()
+    ok.solve(HOME_FEET, (True,) * 4, gravity_compensation(MASS, G, 0.0, 0.0))
+    bad = np.full(6, np.nan)
+    rep = ok.solve(HOME_FEET, (True,) * 4, bad,
+                   b_static=gravity_compensation(MASS, G, 0.0, 0.0))
+    assert rep.solver_status == "non_finite_input"
+    assert rep.status == "fallback_previous" and ok.fallback_count == 1
+    assert np.all(np.isfinite(rep.forces))
+
+
+def test_fallback_previous_expires() -> None:
+    """The previous solution is reused only fallback_hold_ticks times."""
+    solver = ForceDistributionQP(QpParams(fallback_hold_ticks=2))
+    b = gravity_compensation(MASS, G, 0.0, 0.0)
+    solver.solve(HOME_FEET, (True,) * 4, b)
+    solver.fail_next(3)
+    st = [solver.solve(HOME_FEET, (True,) * 4, b).status for _ in range(3)]
+    assert st == ["fallback_previous", "fallback_previous", "fallback_static"]
+    assert solver.fallback_count == 3
+
+
+def test_capacity_limits_fz_and_warm_start_follows_bound_changes() -> None:
+    """capacity c scales the foot's f_z range to f_min + c (f_max - f_min). Warm-started
+    solves must follow a change of the bound alone, both ways (a stale active multiplier
+    must not freeze the old solution)."""
+    params = QpParams()
+    solver = ForceDistributionQP(params)
+    b = gravity_compensation(MASS, G, 0.0, 0.0)
+    full = np.ones(4)
+    cap = np.array([1.0, 1.0, 1.0, 0.05])
+    bound = params.f_min + 0.05 * (params.f_max - params.f_min)
+    assert bound < MASS * G / 4  # the bound is active
+    for c in (full, cap, cap, full, cap, full):
+        rep = solver.solve(HOME_FEET, (True,) * 4, b, capacity=c)
+        assert rep.status == "solved"
+        if c is cap:
+            assert rep.forces[3, 2] == pytest.approx(bound, abs=1e-2)
+        else:
+            np.testing.assert_allclose(rep.forces[:, 2], MASS * G / 4, rtol=1e-3)
+        assert rep.forces.sum(axis=0)[2] == pytest.approx(MASS * G, rel=1e-3)
+
+
+def test_zero_stance() -> None:
+    rep = ForceDistributionQP().solve(HOME_FEET, (False,) * 4, np.ones(6))
+    assert rep.status == "no_stance" and rep.n_stance == 0
+    np.testing.assert_array_equal(rep.forces, 0.0)
+
+
+def test_qp_built_once_and_warm_started(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The QP objects are created in the constructor only (creating one during solve()
+    would raise here), stay the same objects, and a warm re-solve of the same problem
+    needs no more iterations than the first solve, with the same answer."""
+    solver = ForceDistributionQP()
+    ids = {n: id(solver.qp_object(n)) for n in range(1, 5)}
+
+    def no_new_qp(*args, **kwargs):
+        raise AssertionError("a QP was constructed in the hot path")
+
+    monkeypatch.setattr(qp_mod._PQ.dense, "QP", no_new_qp)
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        feet, mask, b = random_problem(rng)
+        assert solver.solve(feet, mask, b).status == "solved"
+    assert {n: id(solver.qp_object(n)) for n in range(1, 5)} == ids
+
+    feet, mask, b = random_problem(rng)
+    mask = (True, True, True, True)
+    first = solver.solve(feet, mask, b)
+    f1, it1 = first.forces.copy(), first.iterations
+    second = solver.solve(feet, mask, b)
+    assert second.status == "solved"
+    assert second.iterations <= it1
+    assert second.iterations <= 1
+    np.testing.assert_allclose(second.forces, f1, atol=1e-2)
+
+
+def _bench(mask, n_solves: int) -> tuple[np.ndarray, np.ndarray, int]:
+    """Warm solves of a slowly varying problem (feet drift, wrench noise), like ticks."""
+    solver = ForceDistributionQP()
+    rng = np.random.default_rng(0)
+    base = gravity_compensation(MASS, G, 0.0, 0.0)
+    feet = HOME_FEET.copy()
+    solve_us = np.empty(n_solves)
+    total_us = np.empty(n_solves)
+    noise = rng.normal(size=(n_solves, 6)) * [100.0, 100.0, 200.0, 50.0, 50.0, 30.0]
+    drift = rng.normal(size=(n_solves, 4, 3)) * 1e-3
+    for k in range(n_solves):
+        feet += drift[k]
+        np.clip(feet, HOME_FEET - 0.1, HOME_FEET + 0.1, out=feet)
+        rep = solver.solve(feet, mask, base + noise[k])
+        solve_us[k] = rep.solve_time_us
+        total_us[k] = rep.total_time_us
+    return solve_us, total_us, solver.fallback_count
+
+
+@pytest.mark.parametrize("mask", [(False, True, True, False), (True, True, True, True)])
+def test_warm_solve_timing_report(mask, capsys: pytest.CaptureFixture[str]) -> None:
+    """Prints median / p99 of 10000 warm solves (no timing assertion)."""
+    n_solves = 10000
+    t0 = time.perf_counter()
+    solve_us, total_us, fallbacks = _bench(mask, n_solves)
+    wall = time.perf_counter() - t0
+    assert fallbacks == 0
+    with capsys.disabled():
+        print(f"\n[vmc qp] n_stance={sum(mask)}: solve() median {np.median(solve_us):.1f} us,"
+              f" p99 {np.percentile(solve_us, 99):.1f} us; whole QP tick median "
+              f"{np.median(total_us):.1f} us, p99 {np.percentile(total_us, 99):.1f} us "
+              f"({n_solves} solves, {wall:.2f} s)")
