@@ -130,7 +130,12 @@ def spin_events(node: Node) -> None:
         # EventsExecutor.spin() does not return on SIGINT (rclpy 7.1.6, measured): loop on
         # spin_once so the context's shutdown is seen within 0.1 s.
         while node.context.ok():
-            executor.spin_once(timeout_sec=0.1)
+            try:
+                executor.spin_once(timeout_sec=0.1)
+            except Exception:  # noqa: BLE001 - a callback racing the SIGINT shutdown
+                if node.context.ok():
+                    raise
+                break
     finally:
         executor.shutdown()
 

@@ -179,7 +179,7 @@ class GaitFsmConfig:
     flying_trot_peak_height: float = 0.02    # H_p [m], Table 1: >= H_to
     flying_trot_takeoff_height: float = 0.01  # H_to [m], Table 1: >= 0
     # cmd_vel limits per gait [m/s, rad/s]; in stand the command is 0.
-    trot_vx_max: float = 2.0
+    trot_vx_max: float = 2.6
     trot_vx_min: float = -0.8
     trot_vy_max: float = 0.3
     trot_wz_max: float = 0.5

@@ -15,8 +15,12 @@
                                 # -lambda_3 g = 3 g relative, +2 g in the world (needs < -1)
 
     # --- Raibert foot placement, eq. 2 (x and y), yaw rate as omega x hip position
-    k_xv: 0.08                  # k_xv [s], chosen: velocity feedback gain in x
-    k_yv: 0.08                  # k_yv [s], chosen: velocity feedback gain in y
+    # eq. 2 puts the desired velocity in the feed-forward term (x_d T_f / 2); the placement
+    # then moves the foot toward the command only if k_xv > T_f / 2 = 0.167 s (at 1.5 Hz):
+    # with 0.08 a lateral command of 0.3 m/s produced -0.05 m/s (measured). In Raibert's
+    # own form (measured velocity in the first term) 0.25 is a feedback gain of 0.083 s.
+    k_xv: 0.25                  # k_xv [s], tuned: trot 0.5-2.5 m/s within 3 % (harness)
+    k_yv: 0.35                  # k_yv [s], tuned: lateral 0.3 m/s -> 0.28 m/s (harness)
     raibert_time: "stance"      # T_f of eq. 2: "stance" = t_stand (symmetric stance sweep,
                                 # Raibert) or "swing" = t_swing (paper's wording)
     placement_freeze_phase: 0.8  # chosen: swing phase after which the target is frozen

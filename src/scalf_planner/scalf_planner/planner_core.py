@@ -155,8 +155,8 @@ class PlannerConfig:
     lambda_1: float = 0.6               # lambda_1, Table 2: lift / drop time split
     lambda_2: float = -1.0              # lambda_2: withdrawal end velocity factor
     lambda_3: float = -3.0              # lambda_3: withdrawal acceleration / g
-    k_xv: float = 0.08                  # k_xv [s], eq. 2
-    k_yv: float = 0.08                  # k_yv [s], eq. 2 in y
+    k_xv: float = 0.25                  # k_xv [s], eq. 2
+    k_yv: float = 0.35                  # k_yv [s], eq. 2 in y
     raibert_time: str = "stance"        # T_f of eq. 2: "stance" (t_stand) or "swing"
     placement_freeze_phase: float = 0.8  # swing phase after which the target is frozen
     max_step_x: float = 0.35            # [m] |touch-down x - neutral| limit

@@ -21,9 +21,13 @@ from typing import Any, Callable
 import numpy as np
 
 from scalf_description.params import RobotParams, load_robot_params
+from scalf_description.kinematics import LegKinematics
+from scalf_gait_fsm.gait_core import GaitFsm, OdomState, load_gait_fsm_config
+from scalf_planner.planner_core import PlannerCore, load_planner_config
 from scalf_estimator.estimator_core import EstimatorCore, contact_trust, load_estimator_config
 from scalf_sim.sim_core import SimCore
 from scalf_vmc.bridge import StandSupervisor, torso_state_from_estimate
+from scalf_vmc.interfaces import LegTargets, TorsoTargets
 from scalf_vmc.vmc_core import VmcCore, load_vmc_gains
 
 
@@ -67,7 +71,27 @@ class InProcessHarness:
         self.supervisor = StandSupervisor(self.robot)
         self.tick_index = 0
         self.pushes: list[tuple[int, np.ndarray, float]] = []
-        self.torso_targets = None
+        self.torso_targets: TorsoTargets | None = None
+        self.kin = LegKinematics(self.robot)
+        self.fsm = GaitFsm(load_gait_fsm_config())
+        self.planner = PlannerCore(self.robot, load_planner_config())
+        self.request: str | None = None  # None: no gait FSM / planner in the loop (stand)
+        self.cmd_vel = (0.0, 0.0, 0.0)
+        self.gait = None      # gait state of the previous tick
+        self.targets = None   # leg targets of the previous tick
+
+    def _vmc_gait_inputs(self) -> tuple[tuple[bool, ...], LegTargets | None,
+                                        TorsoTargets | None]:
+        """What the VMC node makes of /gait_state and /leg_targets of tick k-1."""
+        if self.gait is None or self.targets is None:
+            return (True,) * 4, None, self.torso_targets
+        m = self.targets
+        legs = LegTargets(position=np.array(m.foot_position, dtype=float),
+                          velocity=np.array(m.foot_velocity, dtype=float))
+        torso = TorsoTargets(height=m.height, height_rate=m.height_rate, vx=m.vx, vy=m.vy,
+                             roll=m.roll, pitch=m.pitch, yaw_rate=m.yaw_rate)
+        return (tuple(bool(s) for s in self.gait.stance), legs if any(m.swing) else None,
+                torso)
 
     def push(self, t: float, force: np.ndarray, duration: float) -> None:
         """Schedule a torso push (world frame) at sim time t."""
@@ -90,10 +114,18 @@ class InProcessHarness:
             state = torso_state_from_estimate(out.position, out.quat_wxyz, out.velocity_body,
                                               out.angular_velocity_body,
                                               out.height_above_ground)
-            tau, rep = self.vmc.compute(state, q, qd, (True,) * 4, None, self.torso_targets,
-                                        dt)
+            stance, legs, torso = self._vmc_gait_inputs()
+            tau, rep = self.vmc.compute(state, q, qd, stance, legs, torso, dt)
         else:
             tau = self.supervisor.hold(q, qd)
+        if self.request is not None and out.ready:
+            odom = OdomState(position=tuple(out.position), orientation=tuple(out.quat_wxyz),
+                             lin_vel=tuple(out.velocity_body),
+                             ang_vel=tuple(out.angular_velocity_body))
+            self.gait = self.fsm.step(t, dt, tuple(bool(c) for c in contacts.contact),
+                                      self.request, self.cmd_vel, odom)
+            odom.feet_body = self.kin.foot_in_body_all(q)
+            self.targets = self.planner.step(self.gait, odom)
         for when, force, duration in [p for p in self.pushes if p[0] <= t_ns]:
             self.sim.apply_disturbance(force, np.zeros(3), duration)
         self.pushes = [p for p in self.pushes if p[0] > t_ns]
@@ -104,7 +136,8 @@ class InProcessHarness:
                           out.velocity_world), contact=np.array(contacts.contact),
                       forces=np.array(contacts.force), tau=np.array(tau),
                       qp_status=rep.qp_status if rep else "",
-                      solve_time_us=rep.solve_time_us if rep else 0.0)
+                      solve_time_us=rep.solve_time_us if rep else 0.0,
+                      extra={"gait": self.gait})
         self.sim.step_control(tau)
         self.tick_index += 1
         return log

@@ -14,17 +14,18 @@
       qp_frame: "yaw"
 
       torso:                  # eq. 10, torso virtual spring-damper, frame H
-        # T2 k_x = 500 N/(m/s). Kept: m / k_x = 0.6 s velocity time constant over the
-        # stance time; Raibert foot placement (eq. 2) does most of the velocity regulation.
-        k_x: 500.0
-        # T2 gives no k_y; same as k_x (the paper notes weaker lateral tracking, §3.1).
-        k_y: 500.0
-        # T2 k_xdot = 10000, k_ydot = 20000 "N/m" (garbled): as a velocity feed-forward on
-        # a 300 kg body that is 10-32 kN at 1-3.2 m/s, i.e. 3-11 g: impossible. The massless-
-        # leg model needs no net horizontal force to keep a constant speed, so start at 0;
-        # raise it in the sim if steady running shows a velocity lag.
-        k_fx: 0.0
-        k_fy: 0.0
+        # T2 k_x = 500 N/(m/s): the starting value. Tuned in the in-process harness (trot
+        # 1.5 Hz, flat): with 500 the trot lagged 16-20 % (0.76 m/s at 1 m/s commanded);
+        # 1000 halves the lag without the roll oscillation seen at 5000 (the robot fell).
+        k_x: 1000.0
+        # T2 gives no k_y; same as k_x.
+        k_y: 1000.0
+        # T2 k_xdot = 10000, k_ydot = 20000 "N/m" (garbled; as written 10-32 kN at
+        # 1-3.2 m/s). A small feed-forward covers what the massless-leg model misses (swing
+        # leg reaction, leg inertia): 150 N/(m/s) makes the mean trot speed match the
+        # command within 2 % at 0.5, 1 and 2 m/s (measured, docs/architecture.md).
+        k_fx: 150.0
+        k_fy: 150.0
         # T2 k_z = 80000 N/m. Kept: sqrt(k_z / m) = 16.3 rad/s (2.6 Hz) vertical mode.
         k_z: 80000.0
         # eq. 10 reuses k_z here (OCR). Critical damping 2 sqrt(k_z m) = 9.8e3 N s/m - very

@@ -33,10 +33,10 @@ from scalf_vmc.interfaces import Attitude, TorsoState, TorsoTargets
 class TorsoGains:
     """Gains of eq. 10 (SI units). Defaults: config/vmc.yaml explains each value."""
 
-    k_x: float = 500.0  # eq. 10 k_x: vx velocity gain [N/(m/s)]
-    k_y: float = 500.0  # eq. 10 k_y: vy velocity gain [N/(m/s)]
-    k_fx: float = 0.0  # eq. 10 k_xdot: vx feed-forward [N/(m/s)]
-    k_fy: float = 0.0  # eq. 10 k_ydot: vy feed-forward [N/(m/s)]
+    k_x: float = 1000.0  # eq. 10 k_x: vx velocity gain [N/(m/s)]
+    k_y: float = 1000.0  # eq. 10 k_y: vy velocity gain [N/(m/s)]
+    k_fx: float = 150.0  # eq. 10 k_xdot: vx feed-forward [N/(m/s)]
+    k_fy: float = 150.0  # eq. 10 k_ydot: vy feed-forward [N/(m/s)]
     k_z: float = 8.0e4  # eq. 10 k_z (1st term): height stiffness [N/m]
     d_z: float = 8.0e3  # eq. 10 k_z (2nd term, OCR): height damping [N/(m/s)]
     k_alpha: float = 2.0e4  # eq. 10 k_alpha (1st): roll stiffness [N m/rad]

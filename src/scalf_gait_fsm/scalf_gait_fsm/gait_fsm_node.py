@@ -1,0 +1,143 @@
+"""Gait state machine node: a thin adapter around `scalf_gait_fsm.gait_core.GaitFsm`.
+
+For every sim tick k for which /odom and /foot_contacts have arrived it steps the FSM and
+publishes /gait_state stamped t_k. It is off the lockstep critical path: the VMC uses this
+message at tick k+1. /gait_request and /cmd_vel are taken as the newest received; invalid
+values are rejected with one warning per kind (the FSM keeps the last valid command).
+"""
+
+from __future__ import annotations
+
+import math
+
+from geometry_msgs.msg import Twist
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from scalf_description.ros_params import (
+    ConfigError, P, declare_all, declare_dataclass, run_node, share_file, spin_events,
+    stamp_to_ns)
+from scalf_gait_fsm.gait_core import GaitFsm, GaitFsmConfig, GaitRequest as Req, OdomState
+from scalf_msgs.msg import FootContacts, GaitRequest, GaitState, TorsoState
+
+RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+NODE_PARAMS = [
+    P("control_rate", 500.0, "nominal tick rate, for the first dt [Hz]", 50.0, 2000.0),
+]
+_REQUESTS = {GaitRequest.STAND: Req.STAND, GaitRequest.TROT: Req.TROT,
+             GaitRequest.FLYING_TROT: Req.FLYING_TROT, GaitRequest.AUTO: Req.AUTO}
+
+
+def odom_state(odom: Odometry, terrain: float | None = None, feet_body=None) -> OdomState:
+    """OdomState of the cores from a nav_msgs/Odometry (twist in base_link)."""
+    p, o = odom.pose.pose.position, odom.pose.pose.orientation
+    v, w = odom.twist.twist.linear, odom.twist.twist.angular
+    return OdomState(position=(p.x, p.y, p.z), orientation=(o.w, o.x, o.y, o.z),
+                     lin_vel=(v.x, v.y, v.z), ang_vel=(w.x, w.y, w.z),
+                     terrain_inclination=terrain, feet_body=feet_body)
+
+
+def fill_gait_state(msg: GaitState, gs) -> GaitState:
+    """Copy a core GaitState into the message (stamp not set here)."""
+    msg.gait = int(gs.gait)
+    msg.requested = int(gs.requested)
+    msg.step_frequency = float(gs.step_frequency)
+    msg.t_stand, msg.t_swing, msg.t_sky = float(gs.t_stand), float(gs.t_swing), float(gs.t_sky)
+    msg.v_takeoff, msg.v_touchdown = float(gs.v_takeoff), float(gs.v_touchdown)
+    msg.cycle_phase = float(gs.cycle_phase)
+    msg.stance = [bool(s) for s in gs.stance]
+    msg.leg_phase = [float(x) for x in gs.leg_phase]
+    msg.gain_ramp = [float(x) for x in gs.gain_ramp]
+    msg.transition_in_progress = bool(gs.transition_in_progress)
+    msg.transition_reason = str(gs.transition_reason)
+    msg.cmd_vel.linear.x, msg.cmd_vel.linear.y = float(gs.cmd_vel[0]), float(gs.cmd_vel[1])
+    msg.cmd_vel.angular.z = float(gs.cmd_vel[2])
+    return msg
+
+
+class GaitFsmNode(Node):
+    """ROS adapter of GaitFsm."""
+
+    def __init__(self) -> None:
+        super().__init__("gait_fsm")
+        self.p = declare_all(self, NODE_PARAMS)
+        cfg = declare_dataclass(self, GaitFsmConfig,
+                                share_file("scalf_gait_fsm", "config/gait_fsm.yaml"))
+        try:
+            self.core = GaitFsm(cfg)
+        except ValueError as exc:
+            raise ConfigError(f"gait FSM configuration: {exc}") from None
+        self.request: Req | None = None
+        self.cmd: tuple[float, float, float] | None = None
+        self.odom: dict[int, Odometry] = {}
+        self.fc: dict[int, FootContacts] = {}
+        self.terrain: float | None = None
+        self.last_ns = -1
+        self.last_reason = ""
+        self.msg = GaitState()
+        self.pub = self.create_publisher(GaitState, "/gait_state", RELIABLE)
+        self.create_subscription(GaitRequest, "/gait_request", self._on_request, RELIABLE)
+        self.create_subscription(Twist, "/cmd_vel", self._on_cmd, RELIABLE)
+        self.create_subscription(Odometry, "/odom", lambda m: self._on(self.odom, m), RELIABLE)
+        self.create_subscription(FootContacts, "/foot_contacts",
+                                 lambda m: self._on(self.fc, m), RELIABLE)
+        self.create_subscription(TorsoState, "/torso_state", self._on_torso, RELIABLE)
+        self.warned: set[str] = set()
+
+    def _warn_once(self, key: str, text: str) -> None:
+        if key not in self.warned:
+            self.warned.add(key)
+            self.get_logger().warning(text)
+
+    def _on_request(self, msg: GaitRequest) -> None:
+        req = _REQUESTS.get(msg.gait)
+        if req is None:
+            self._warn_once(f"req{msg.gait}", f"/gait_request with unknown gait {msg.gait} "
+                            "rejected (STAND=0, TROT=1, FLYING_TROT=2, AUTO=3)")
+            return
+        self.request = req
+
+    def _on_cmd(self, msg: Twist) -> None:
+        cmd = (msg.linear.x, msg.linear.y, msg.angular.z)
+        if not all(math.isfinite(v) for v in cmd):
+            self._warn_once("nan", "/cmd_vel with NaN/inf rejected: keeping the last command")
+            return
+        self.cmd = cmd
+
+    def _on_torso(self, msg: TorsoState) -> None:
+        self.terrain = abs(msg.terrain_pitch) if math.isfinite(msg.terrain_pitch) else None
+
+    def _on(self, buf: dict, msg) -> None:
+        ns = stamp_to_ns(msg.header.stamp)
+        if ns <= self.last_ns:
+            return
+        buf[ns] = msg
+        if ns in self.odom and ns in self.fc:
+            self._step(ns)
+
+    def _step(self, ns: int) -> None:
+        odom, fc = self.odom.pop(ns), self.fc.pop(ns)
+        for buf in (self.odom, self.fc):
+            for k in [k for k in buf if k < ns]:
+                del buf[k]
+        dt = (ns - self.last_ns) * 1e-9 if self.last_ns >= 0 else 1.0 / self.p["control_rate"]
+        self.last_ns = ns
+        gs = self.core.step(ns * 1e-9, dt, tuple(bool(c) for c in fc.contact), self.request,
+                            self.cmd, odom_state(odom))
+        for w in gs.warnings:
+            self.get_logger().warning(w)
+        if gs.transition_reason and gs.transition_reason != self.last_reason:
+            self.last_reason = gs.transition_reason
+            self.get_logger().info(f"gait {int(gs.gait)}: {gs.transition_reason}")
+        self.msg.header.stamp = odom.header.stamp
+        self.pub.publish(fill_gait_state(self.msg, gs))
+
+
+def main(args: list[str] | None = None) -> None:
+    """Entry point: `ros2 run scalf_gait_fsm gait_fsm`."""
+    run_node(GaitFsmNode, spin_events, args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,124 @@
+"""Torso / leg trajectory planner node: a thin adapter around `PlannerCore` (eq. 2-6).
+
+For every tick k with /gait_state, /odom and /joint_states of that tick it publishes
+/leg_targets stamped t_k (swing foot targets in the leg frames, torso targets). The VMC uses
+them at tick k+1.
+"""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+
+from scalf_description.kinematics import LegKinematics
+from scalf_description.params import JOINT_NAMES
+from scalf_description.ros_params import (
+    ConfigError, declare_all, declare_dataclass, load_robot, robot_params_param, run_node,
+    share_file, spin_events, stamp_to_ns)
+from scalf_gait_fsm.gait_fsm_node import odom_state
+from scalf_msgs.msg import GaitState, LegTargets
+from scalf_planner.planner_core import PlannerConfig, PlannerCore
+
+RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def gait_state_view(msg: GaitState, t: float) -> SimpleNamespace:
+    """The fields of a GaitState message the planner core reads, as plain Python values."""
+    c = msg.cmd_vel
+    return SimpleNamespace(
+        t=t, gait=int(msg.gait), requested=int(msg.requested),
+        step_frequency=float(msg.step_frequency), t_stand=float(msg.t_stand),
+        t_swing=float(msg.t_swing), t_sky=float(msg.t_sky), v_takeoff=float(msg.v_takeoff),
+        v_touchdown=float(msg.v_touchdown), cycle_phase=float(msg.cycle_phase),
+        stance=tuple(bool(s) for s in msg.stance),
+        leg_phase=tuple(float(x) for x in msg.leg_phase),
+        gain_ramp=tuple(float(x) for x in msg.gain_ramp),
+        transition_in_progress=bool(msg.transition_in_progress),
+        transition_reason=str(msg.transition_reason),
+        cmd_vel=(float(c.linear.x), float(c.linear.y), float(c.angular.z)))
+
+
+def fill_leg_targets(msg: LegTargets, lt) -> LegTargets:
+    """Copy core LegTargets into the message (stamp not set here)."""
+    msg.swing = [bool(s) for s in lt.swing]
+    for i in range(4):
+        p, v = msg.foot_position[i], msg.foot_velocity[i]
+        p.x, p.y, p.z = (float(x) for x in lt.foot_position[i])
+        v.x, v.y, v.z = (float(x) for x in lt.foot_velocity[i])
+    msg.height, msg.height_rate = float(lt.height), float(lt.height_rate)
+    msg.vx, msg.vy, msg.yaw_rate = float(lt.vx), float(lt.vy), float(lt.yaw_rate)
+    msg.roll, msg.pitch = float(lt.roll), float(lt.pitch)
+    return msg
+
+
+class PlannerNode(Node):
+    """ROS adapter of PlannerCore."""
+
+    def __init__(self) -> None:
+        super().__init__("planner")
+        self.p = declare_all(self, [robot_params_param()])
+        robot = load_robot(self.p["robot_params_file"])
+        cfg = declare_dataclass(self, PlannerConfig,
+                                share_file("scalf_planner", "config/planner.yaml"))
+        try:
+            self.core = PlannerCore(robot, cfg)
+        except ValueError as exc:
+            raise ConfigError(f"planner configuration: {exc}") from None
+        self.kin = LegKinematics(robot)
+        self.idx: np.ndarray | None = None
+        self.names: list[str] = []
+        self.gait: dict[int, GaitState] = {}
+        self.odom: dict[int, Odometry] = {}
+        self.js: dict[int, JointState] = {}
+        self.last_ns = -1
+        self.msg = LegTargets()
+        self.msg.header.frame_id = "base_link"
+        self.pub = self.create_publisher(LegTargets, "/leg_targets", RELIABLE)
+        self.create_subscription(GaitState, "/gait_state", lambda m: self._on(self.gait, m),
+                                 RELIABLE)
+        self.create_subscription(Odometry, "/odom", lambda m: self._on(self.odom, m), RELIABLE)
+        self.create_subscription(JointState, "/joint_states", lambda m: self._on(self.js, m),
+                                 RELIABLE)
+
+    def _on(self, buf: dict, msg) -> None:
+        ns = stamp_to_ns(msg.header.stamp)
+        if ns <= self.last_ns:
+            return
+        buf[ns] = msg
+        if ns in self.gait and ns in self.odom and ns in self.js:
+            self._step(ns)
+
+    def _feet_body(self, js: JointState) -> np.ndarray | None:
+        names = list(js.name)
+        if names != self.names:
+            try:
+                self.idx = np.array([names.index(j) for j in JOINT_NAMES])
+            except ValueError:
+                return None
+            self.names = names
+        return self.kin.foot_in_body_all(np.asarray(js.position, dtype=float)[self.idx])
+
+    def _step(self, ns: int) -> None:
+        gait, odom, js = self.gait.pop(ns), self.odom.pop(ns), self.js.pop(ns)
+        for buf in (self.gait, self.odom, self.js):
+            for k in [k for k in buf if k < ns]:
+                del buf[k]
+        self.last_ns = ns
+        lt = self.core.step(gait_state_view(gait, ns * 1e-9),
+                            odom_state(odom, None, self._feet_body(js)))
+        self.msg.header.stamp = gait.header.stamp
+        self.pub.publish(fill_leg_targets(self.msg, lt))
+
+
+def main(args: list[str] | None = None) -> None:
+    """Entry point: `ros2 run scalf_planner planner`."""
+    run_node(PlannerNode, spin_events, args)
+
+
+if __name__ == "__main__":
+    main()

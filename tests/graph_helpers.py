@@ -1,0 +1,79 @@
+"""Helpers for full-graph integration tests: start the graph, command it, read the results."""
+
+from __future__ import annotations
+
+import numpy as np
+from geometry_msgs.msg import Twist
+from nav_msgs.msg import Odometry
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from scipy.spatial.transform import Rotation
+
+from harness import wait_for
+from scalf_msgs.msg import GaitRequest
+
+QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+NODES = (("scalf_sim", "sim"), ("scalf_estimator", "estimator"), ("scalf_vmc", "vmc"),
+         ("scalf_gait_fsm", "gait_fsm"), ("scalf_planner", "planner"))
+
+
+def ns_of(msg) -> int:
+    """Header stamp in integer nanoseconds."""
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+def start_full_graph(graph, sim_params: dict | None = None) -> None:
+    """Start every node of the graph with `ros2 run` (lockstep)."""
+    params = {"command_timeout": 2.0}
+    params.update(sim_params or {})
+    for pkg, exe in NODES:
+        graph.start(pkg, exe, params=params if exe == "sim" else None)
+
+
+class Operator:
+    """Publishes /gait_request and /cmd_vel from the test; reads ground truth."""
+
+    def __init__(self, probe) -> None:
+        self.probe = probe
+        self.gait_pub = probe.node.create_publisher(GaitRequest, "/gait_request", QOS)
+        self.cmd_pub = probe.node.create_publisher(Twist, "/cmd_vel", QOS)
+        probe.subscribe("/ground_truth/odom", Odometry, QOS)
+
+    def clock(self) -> float:
+        """Sim time of the newest ground truth [s]."""
+        m = self.probe.last("/ground_truth/odom")
+        return ns_of(m) * 1e-9 if m is not None else 0.0
+
+    def wait_until(self, t: float, timeout: float = 300.0) -> None:
+        """Wait for sim time t."""
+        wait_for(lambda: self.clock() >= t, timeout, f"sim time {t:.1f} s")
+
+    def gait(self, gait: int) -> None:
+        """Request a gait (GaitRequest constant)."""
+        wait_for(lambda: self.gait_pub.get_subscription_count() > 0, 30.0, "the gait FSM")
+        m = GaitRequest()
+        m.gait = gait
+        self.gait_pub.publish(m)
+
+    def cmd(self, vx: float = 0.0, vy: float = 0.0, wz: float = 0.0) -> None:
+        """Send a velocity command."""
+        m = Twist()
+        m.linear.x, m.linear.y, m.angular.z = float(vx), float(vy), float(wz)
+        self.cmd_pub.publish(m)
+
+    def window(self, t0: float, t1: float) -> dict[str, np.ndarray]:
+        """Ground truth between sim times t0 and t1: t, pos, vel (world), rpy."""
+        rows = {ns_of(m): m for m in self.probe.snapshot("/ground_truth/odom")
+                if t0 * 1e9 <= ns_of(m) <= t1 * 1e9}
+        ms = [rows[k] for k in sorted(rows)]
+        q = np.array([[m.pose.pose.orientation.x, m.pose.pose.orientation.y,
+                       m.pose.pose.orientation.z, m.pose.pose.orientation.w] for m in ms])
+        rot = Rotation.from_quat(q)
+        vb = np.array([[m.twist.twist.linear.x, m.twist.twist.linear.y,
+                        m.twist.twist.linear.z] for m in ms])
+        wb = np.array([[m.twist.twist.angular.x, m.twist.twist.angular.y,
+                        m.twist.twist.angular.z] for m in ms])
+        return {"t": np.array(sorted(rows)) * 1e-9,
+                "pos": np.array([[m.pose.pose.position.x, m.pose.pose.position.y,
+                                  m.pose.pose.position.z] for m in ms]),
+                "vel": rot.apply(vb), "rpy": rot.as_euler("xyz"),
+                "wz": rot.apply(wb)[:, 2]}
