@@ -23,6 +23,7 @@ setup(
     entry_points={
         "console_scripts": [
             "msg_selftest = scalf_tools.msg_selftest:main",
+            "demo_operator = scalf_tools.demo_operator:main",
         ],
     },
 )

@@ -1,7 +1,8 @@
 """State estimator node: a thin adapter around `EstimatorCore` (IMU + leg kinematics KF).
 
-Subscribes only to sensor topics (/joint_states, /imu, /foot_contacts) and, optionally, to
-/gait_state for the planned stance (contact trust depends on contact AND gait phase). It
+Subscribes only to sensor topics (/joint_states, /imu, /foot_contacts) and, optionally
+(`use_gait_state`), to /gait_state for the planned stance. Contact trust comes from the
+measured normal load of each foot (`contact_trust`) and, with that option, the gait plan. It
 never reads /ground_truth. When the three sensor messages of one sim tick (same stamp) are
 in, it runs one update and publishes /odom (nav_msgs/Odometry, `odom` -> `base_link`, twist
 in `base_link`) and /torso_state (scalf_msgs/TorsoState), both with the sensors' stamp.
@@ -31,7 +32,9 @@ NODE_PARAMS = [
     P("odom_frame", "odom", "world frame id (REP-105)", read_only=True),
     P("base_frame", "base_link", "torso frame id (REP-105)", read_only=True),
     P("control_rate", 500.0, "nominal tick rate, used for the first dt [Hz]", 50.0, 2000.0),
-    P("use_gait_state", True, "lower the trust of feet the gait FSM plans in swing"),
+    # Off by default: /gait_state of tick k-1 races the sensors of tick k, so using it would
+    # make lockstep runs depend on scheduling; the normal-load trust covers lift-off.
+    P("use_gait_state", False, "lower the trust of feet the gait FSM plans in swing"),
     P("swing_contact_trust", 0.3, "trust of a contact the gait plans as swing [-]", 0.0, 1.0),
     P("trust_force_low", 30.0, "a contact below this normal load is not trusted [N]", 0.0,
       5000.0),
