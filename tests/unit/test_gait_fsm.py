@@ -399,16 +399,21 @@ def test_unsafe_manual_flying_trot_is_refused_with_a_reason() -> None:
     r = _trotting(cfg)
     r.run(3.0, GaitRequest.TROT, (1.0, 0.0, 0.0))
 
-    def wobbly(rr: Runner) -> OdomState:  # pitch oscillation of 0.045 rad > theta_limp
-        return steady_odom(rr.st, pitch=0.045 * math.sin(2 * math.pi * 1.5 * rr.t))
+    # A slow sway of 0.045 rad > theta_limp is not steady. (An oscillation at the stride
+    # frequency is part of a steady gait: the conditions use the one-cycle moving average.)
+    def wobbly(rr: Runner) -> OdomState:
+        return steady_odom(rr.st, pitch=0.045 * math.sin(2 * math.pi * 0.4 * rr.t))
+    r.run(3.0, GaitRequest.TROT, (1.0, 0.0, 0.0), odom=wobbly)  # the sway fills the window
     st = r.run(3.0, GaitRequest.FLYING_TROT, (1.0, 0.0, 0.0), odom=wobbly)
     assert all(s.gait == Gait.TROT for s in r.log[-int(3.0 / DT):])
     assert "flying trot refused" in st.transition_reason
     assert "pitch" in st.transition_reason and "theta_limp" in st.transition_reason
     # a drifting velocity is not steady either
-    st = r.run(1.5, GaitRequest.FLYING_TROT, (1.0, 0.0, 0.0),
-               odom=lambda rr: OdomState(lin_vel=(1.0 + 0.3 * math.sin(4 * rr.t), 0.0, 0.0),
-                                         terrain_inclination=0.0))
+    def drifting(rr: Runner) -> OdomState:
+        return OdomState(lin_vel=(1.0 + 0.3 * math.sin(4 * rr.t), 0.0, 0.0),
+                         terrain_inclination=0.0)
+    r.run(2.0, GaitRequest.TROT, (1.0, 0.0, 0.0), odom=drifting)
+    st = r.run(1.5, GaitRequest.FLYING_TROT, (1.0, 0.0, 0.0), odom=drifting)
     assert st.gait == Gait.TROT and "v_lim" in st.transition_reason
     # terrain too steep: refused too
     st = r.run(0.5, GaitRequest.FLYING_TROT, (1.0, 0.0, 0.0),

@@ -46,7 +46,9 @@
     theta_limr: 0.026                # theta_limr [rad], paper §3.3: roll
     v_lim: 0.1                       # v_lim [m/s], paper §3.3: velocity fluctuation
     psi_limp: 0.15                   # psi_limp [rad], paper §3.3: terrain inclination
-    steady_window: 1.0               # [s] chosen: window of the steady-trot conditions
+    steady_window: 2.0               # [s] chosen: window of the steady-trot conditions; the
+                                     # fluctuations are of the one-cycle moving average (a
+                                     # trot at 1 m/s rolls +-1.6 deg every stride, > theta_limr)
     attitude_abs_limit: 0.2          # [rad] chosen: |roll|, |pitch| backstop; the switch-down
                                      # uses the deviation from the window mean against
                                      # theta_limp / theta_limr, so a steady slope < psi_limp

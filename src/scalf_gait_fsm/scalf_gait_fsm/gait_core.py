@@ -17,6 +17,8 @@ from enum import IntEnum
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+import numpy as np
+
 LEG_NAMES: tuple[str, ...] = ("rf", "lf", "rh", "lh")
 G1: tuple[int, int] = (1, 2)  # {LF, RH}
 G2: tuple[int, int] = (0, 3)  # {RF, LH}
@@ -206,7 +208,7 @@ class GaitFsmConfig:
     theta_limr: float = 0.026                # theta_limr [rad], roll, §3.3
     v_lim: float = 0.1                       # v_lim [m/s], §3.3
     psi_limp: float = 0.15                   # psi_limp [rad], terrain inclination, §3.3
-    steady_window: float = 1.0               # [s] window of the steady-trot conditions
+    steady_window: float = 2.0               # [s] window of the steady-trot conditions
     attitude_abs_limit: float = 0.2          # [rad] |roll|, |pitch| backstop for flying trot
     safety_debounce: float = 0.02            # [s] flying trot -> trot condition held
     terrain_sensor_required: bool = False    # no range reading blocks flying trot
@@ -436,6 +438,16 @@ def _fluct(vals: Sequence[float]) -> float:
     return max(abs(v - m) for v in vals)
 
 
+def _cycle_average(vals: Sequence[float], n: int) -> Sequence[float]:
+    """Trailing moving average over n samples (one gait cycle): removes the stride-periodic
+    oscillation a steady gait always has, keeps drifts and disturbances. Fewer than n
+    samples: the values themselves."""
+    if n <= 1 or len(vals) <= n:
+        return vals
+    c = np.cumsum(np.asarray(vals, dtype=float))
+    return (c[n - 1:] - np.concatenate(([0.0], c[:-n]))) / n
+
+
 class GaitFsm:
     """Time state machine from the step frequency merged with contact events (§2.3.3),
     cmd_vel limiting and trot <-> flying-trot transitions (§2.3.4).
@@ -607,14 +619,28 @@ class GaitFsm:
             return (f"|roll|, |pitch| {max(abs(pitch), abs(roll)):.3f} > attitude_abs_limit "
                     f"{c.attitude_abs_limit:.3f} rad")
         s = self._samples
-        if len(s) >= 2:  # attitude off its recent mean: disturbance (a steady slope is not)
-            dp = abs(pitch - sum(x.pitch for x in s) / len(s))
+        n = self._cycle_samples()
+        if len(s) > n >= 1:
+            # Attitude averaged over the last gait cycle, against the mean of the window
+            # before it: a disturbance (a steady slope is not, and the stride's own
+            # oscillation averages out).
+            ss = list(s)
+            last, before = ss[-n:], ss[:-n]
+            dp = abs(sum(x.pitch for x in last) / n - sum(x.pitch for x in before) / len(before))
             if dp > c.theta_limp:
                 return f"pitch deviation {dp:.3f} > theta_limp {c.theta_limp:.3f} rad"
-            dr = abs(roll - sum(x.roll for x in s) / len(s))
+            dr = abs(sum(x.roll for x in last) / n - sum(x.roll for x in before) / len(before))
             if dr > c.theta_limr:
                 return f"roll deviation {dr:.3f} > theta_limr {c.theta_limr:.3f} rad"
         return ""
+
+    def _cycle_samples(self) -> int:
+        """Number of attitude samples in one gait cycle of the current gait."""
+        s = self._samples
+        if len(s) < 2 or self._f <= 0.0:
+            return 1
+        dt = (s[-1].t - s[0].t) / (len(s) - 1)
+        return max(1, int(round(1.0 / (self._f * dt)))) if dt > 0.0 else 1
 
     def _steady_reason(self, t: float) -> str:
         """Why trot is not steady enough to switch up (§2.3.4 a-c), '' if it is."""
@@ -627,13 +653,15 @@ class GaitFsm:
                 or self._gait_since is None or t - self._gait_since < win):
             return f"trot not yet steady for the {c.steady_window:.2f} s window"
         s = self._samples
-        fp = _fluct([x.pitch for x in s])
+        n = self._cycle_samples()
+        fp = _fluct(_cycle_average([x.pitch for x in s], n))
         if fp > c.theta_limp:
             return f"pitch fluctuation {fp:.3f} > theta_limp {c.theta_limp:.3f} rad"
-        fr = _fluct([x.roll for x in s])
+        fr = _fluct(_cycle_average([x.roll for x in s], n))
         if fr > c.theta_limr:
             return f"roll fluctuation {fr:.3f} > theta_limr {c.theta_limr:.3f} rad"
-        fv = max(_fluct([x.vx for x in s]), _fluct([x.vy for x in s]))
+        fv = max(_fluct(_cycle_average([x.vx for x in s], n)),
+                 _fluct(_cycle_average([x.vy for x in s], n)))
         if fv > c.v_lim:
             return f"velocity fluctuation {fv:.3f} > v_lim {c.v_lim:.3f} m/s"
         return ""
