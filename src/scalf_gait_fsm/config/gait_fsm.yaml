@@ -19,7 +19,7 @@
     trot_vx_min: -0.8                # chosen: walking backwards
     trot_vy_max: 0.3                 # chosen
     trot_wz_max: 0.5                 # chosen
-    flying_trot_vx_max: 3.5          # chosen: a little above the paper's 3.2 m/s
+    flying_trot_vx_max: 4.0          # tuned: 4.0 commanded runs at 3.78 m/s; 4.5 fell
     flying_trot_vx_min: -0.5         # chosen
     flying_trot_vy_max: 0.3          # chosen
     flying_trot_wz_max: 0.5          # chosen

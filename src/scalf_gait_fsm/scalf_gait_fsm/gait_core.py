@@ -185,7 +185,7 @@ class GaitFsmConfig:
     trot_vx_min: float = -0.8
     trot_vy_max: float = 0.3
     trot_wz_max: float = 0.5
-    flying_trot_vx_max: float = 3.5
+    flying_trot_vx_max: float = 4.0
     flying_trot_vx_min: float = -0.5
     flying_trot_vy_max: float = 0.3
     flying_trot_wz_max: float = 0.5

@@ -26,7 +26,8 @@ from scalf_gait_fsm.gait_core import GaitFsm, OdomState, load_gait_fsm_config
 from scalf_planner.planner_core import PlannerCore, load_planner_config
 from scalf_estimator.estimator_core import EstimatorCore, contact_trust, load_estimator_config
 from scalf_sim.sim_core import SimCore
-from scalf_vmc.bridge import StandSupervisor, torso_state_from_estimate
+from scalf_vmc.bridge import (
+    StandSupervisor, torso_state_from_estimate, velocity_force_scale)
 from scalf_vmc.interfaces import LegTargets, TorsoTargets
 from scalf_vmc.vmc_core import VmcCore, load_vmc_gains
 
@@ -89,7 +90,9 @@ class InProcessHarness:
         legs = LegTargets(position=np.array(m.foot_position, dtype=float),
                           velocity=np.array(m.foot_velocity, dtype=float))
         torso = TorsoTargets(height=m.height, height_rate=m.height_rate, vx=m.vx, vy=m.vy,
-                             roll=m.roll, pitch=m.pitch, yaw_rate=m.yaw_rate)
+                             roll=m.roll, pitch=m.pitch, yaw_rate=m.yaw_rate,
+                             velocity_force_scale=velocity_force_scale(
+                                 self.gait.step_frequency, self.gait.t_stand))
         return (tuple(bool(s) for s in self.gait.stance), legs if any(m.swing) else None,
                 torso)
 

@@ -47,6 +47,16 @@
         # constant; 0.1 rad/s error (§3.1 command) -> 200 N m, far below the ~1 kN m a trot
         # pair can apply within friction.
         k_omega: 2000.0
+        # Not in eq. 10: an integral of the horizontal velocity error (clamped to i_max,
+        # integrated while a foot is in stance), against the static velocity error the paper
+        # reports (§3.1, Fig. 8). OFF for now: it drives the ESTIMATED velocity to the
+        # command, and the estimate reads ~5 % low in trot (foot-sphere rolling, not yet
+        # modelled), so the true speed overshot (3.2 m/s commanded -> 3.46 m/s, harness).
+        # k_fx with the flight-phase scale (velocity_force_scale) tracks within 1 % without
+        # it. Suggested once the estimate is unbiased: 500 N/m, i_max 300 N. [N/m], [N]
+        k_ix: 0.0
+        k_iy: 0.0
+        i_max: 300.0
 
       qp:                     # eq. 11
         # T2 S = diag{10, 10, 200, 10, 10, 10}. Kept: vertical force tracking first.

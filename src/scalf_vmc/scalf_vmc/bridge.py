@@ -35,6 +35,16 @@ def torso_state_from_estimate(position: np.ndarray, quat_wxyz: np.ndarray,
                       height=float(height_above_ground))
 
 
+def velocity_force_scale(step_frequency: float, t_stand: float) -> float:
+    """1 / (2 f t_stand): the stance-time share of trot over that of the current gait.
+
+    Trot (t_stand = 1 / (2 f)) gives 1; a flight phase shortens t_stand and raises it.
+    """
+    if step_frequency > 0.0 and t_stand > 0.0:
+        return 1.0 / (2.0 * step_frequency * t_stand)
+    return 1.0
+
+
 class StandSupervisor:
     """Joint-space PD hold of the home pose, used until the estimator is ready.
 

@@ -41,6 +41,10 @@ class TorsoTargets:
     yaw_rate: float = 0.0  # omega_d [rad/s], about world z
     roll_rate: float = 0.0  # alphadot_d [rad/s]
     pitch_rate: float = 0.0  # betadot_d [rad/s]
+    # Scale of the horizontal velocity terms of eq. 10 (k_x, k_fx, k_y, k_fy). Stance feet
+    # can push only during t_stand, so a gait with flight needs 1 / (2 f t_stand) > 1 to
+    # give the same impulse per cycle as trot (scalf_vmc.bridge.velocity_force_scale). [-]
+    velocity_force_scale: float = 1.0
 
 
 @dataclass

@@ -232,10 +232,31 @@ class VmcCore:
         self._tau = np.zeros(12)
         self._tmp3 = np.zeros(3)
         self._v = np.zeros(3)
+        self._vint = np.zeros(2)  # integral of the (vx, vy) error, frame H [m]
 
     def reset(self) -> None:
-        """Forget the stance history: the next compute() sets the gains without a ramp."""
+        """Forget the stance history (the next compute() sets the gains without a ramp) and
+        the velocity integral."""
         self._mask = None
+        self._vint[:] = 0.0
+
+    def _velocity_integral(self, tg: TorsoTargets, fb: TorsoFeedback, mask: list[bool],
+                           dt: float) -> None:
+        """Integral of the horizontal velocity error, added to the wrench (frame H).
+
+        Only stance feet can apply it, so it integrates while a foot is in stance; it is
+        clamped to +-i_max and scaled like the other velocity terms. It removes the static
+        velocity error that the paper reports in §3.1 (Fig. 8)."""
+        gt = self.gains.torso
+        if any(mask) and dt > 0.0:
+            self._vint[0] += dt * (tg.vx - fb.vx)
+            self._vint[1] += dt * (tg.vy - fb.vy)
+            for i, k in ((0, gt.k_ix), (1, gt.k_iy)):
+                lim = gt.i_max / k if k > 0.0 else 0.0
+                self._vint[i] = min(lim, max(-lim, self._vint[i]))
+        sc = tg.velocity_force_scale
+        self._wrench[0] += sc * gt.k_ix * self._vint[0]
+        self._wrench[1] += sc * gt.k_iy * self._vint[1]
 
     def compute(
         self,
@@ -277,6 +298,7 @@ class VmcCore:
             tg = replace(tg, vx=tg.vx + g.stand_center_gain * centre[0],
                          vy=tg.vy + g.stand_center_gain * centre[1])
         virtual_wrench(g.torso, fb, tg, self.stand_height, out=self._wrench)
+        self._velocity_integral(tg, fb, mask, dt)
         gravity_compensation(self.mass, self.gravity, att.roll, att.pitch, frame,
                              out=self._b_static)
         if frame == FRAME_YAW:

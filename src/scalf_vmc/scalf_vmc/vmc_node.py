@@ -31,7 +31,8 @@ from scalf_description.ros_params import (
     ConfigError, P, declare_all, declare_nested, load_robot, load_ros_params_section,
     robot_params_param, run_node, share_file, spin_events, stamp_to_ns)
 from scalf_msgs.msg import ForceDistribution, GaitState, LegTargets as LegTargetsMsg, TorsoState
-from scalf_vmc.bridge import StandSupervisor, torso_state_from_estimate
+from scalf_vmc.bridge import (
+    StandSupervisor, torso_state_from_estimate, velocity_force_scale)
 from scalf_vmc.interfaces import LegTargets, TorsoTargets, rp_matrix
 from scalf_vmc.vmc_core import VmcCore, vmc_gains_from_dict
 
@@ -199,6 +200,8 @@ class VmcNode(Node):
                 tt.height, tt.height_rate = m.height, m.height_rate
                 tt.vx, tt.vy, tt.yaw_rate = m.vx, m.vy, m.yaw_rate
                 tt.roll, tt.pitch = m.roll, m.pitch
+                tt.velocity_force_scale = 1.0 if self.gait is None else velocity_force_scale(
+                    self.gait.step_frequency, self.gait.t_stand)
                 torso = tt
         if "/gait_state" in self.stale_reported:
             stance, legs = (True,) * 4, None

@@ -44,6 +44,9 @@ class TorsoGains:
     k_beta: float = 4.0e4  # eq. 10 k_beta (1st): pitch stiffness [N m/rad]
     d_beta: float = 2.5e3  # eq. 10 k_beta (2nd, text: k_beta-dot): pitch damping
     k_omega: float = 2.0e3  # eq. 10 k_omega: yaw-rate gain [N m/(rad/s)]
+    k_ix: float = 0.0  # not in eq. 10: integral of the vx error [N/m]
+    k_iy: float = 0.0  # not in eq. 10: integral of the vy error [N/m]
+    i_max: float = 300.0  # clamp of each integral force [N]
 
 
 @dataclass
@@ -93,8 +96,9 @@ def virtual_wrench(
     if out is None:
         out = np.empty(6)
     h_d = stand_height if tg.height is None else tg.height
-    out[0] = gains.k_x * (tg.vx - fb.vx) + gains.k_fx * tg.vx
-    out[1] = gains.k_y * (tg.vy - fb.vy) + gains.k_fy * tg.vy
+    sc = tg.velocity_force_scale
+    out[0] = sc * (gains.k_x * (tg.vx - fb.vx) + gains.k_fx * tg.vx)
+    out[1] = sc * (gains.k_y * (tg.vy - fb.vy) + gains.k_fy * tg.vy)
     out[2] = gains.k_z * (h_d - fb.height) + gains.d_z * (tg.height_rate - fb.height_rate)
     out[3] = gains.k_alpha * (tg.roll - fb.roll) + gains.d_alpha * (tg.roll_rate - fb.roll_rate)
     out[4] = gains.k_beta * (tg.pitch - fb.pitch) + gains.d_beta * (
