@@ -127,8 +127,10 @@ class GaitFsmNode(Node):
                             self.cmd, odom_state(odom))
         for w in gs.warnings:
             self.get_logger().warning(w)
-        if gs.transition_reason and gs.transition_reason != self.last_reason:
-            self.last_reason = gs.transition_reason
+        # Log each transition or refusal once (its text carries live numbers).
+        key = f"{int(gs.gait)}:{gs.transition_reason.split(':')[0]}"
+        if gs.transition_reason and key != self.last_reason:
+            self.last_reason = key
             self.get_logger().info(f"gait {int(gs.gait)}: {gs.transition_reason}")
         self.msg.header.stamp = odom.header.stamp
         self.pub.publish(fill_gait_state(self.msg, gs))

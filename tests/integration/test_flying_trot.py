@@ -1,0 +1,152 @@
+"""Flying trot and trot <-> flying-trot transitions over ROS (issue 7), lockstep."""
+
+from __future__ import annotations
+
+import numpy as np
+from geometry_msgs.msg import WrenchStamped
+
+from graph_helpers import QOS, Operator, ns_of, start_full_graph
+from harness import wait_for
+from scalf_msgs.msg import FootContacts, GaitRequest, GaitState
+
+FLIGHT_FORCE = 1.0  # [N] a foot carrying less is off the ground
+
+
+def _gait_states(probe) -> list[GaitState]:
+    return sorted(probe.snapshot("/gait_state"), key=ns_of)
+
+
+def _to_flying_trot(op: Operator) -> float:
+    """Stand -> trot 1 m/s -> flying trot request; returns the sim time of the request."""
+    op.wait_until(0.5, 60.0)
+    op.gait(GaitRequest.TROT)
+    op.cmd(1.0)
+    op.wait_until(4.0)
+    op.gait(GaitRequest.FLYING_TROT)
+    return 4.0
+
+
+def test_flying_trot_3_2_m_s(graph, probe) -> None:
+    """3.2 m/s for 15 s: no fall, mean >= 3.0 m/s, a >= 20 ms flight in every cycle, flight
+    time within 25 % of the planned t_sky."""
+    op = Operator(probe)
+    probe.subscribe("/foot_contacts", FootContacts, QOS)
+    probe.subscribe("/gait_state", GaitState, QOS, keep=20000)
+    start_full_graph(graph)
+    _to_flying_trot(op)
+    wait_for(lambda: (probe.last("/gait_state") or GaitState()).gait == GaitState.FLYING_TROT,
+             120.0, "the switch to flying trot")
+    t0 = op.clock()
+    op.cmd(3.2)
+    t_run = t0 + 2.5  # the FSM ramps the command at 1 m/s^2
+    op.wait_until(t_run + 15.0)
+    w = op.window(t_run, t_run + 15.0)
+    assert w["pos"][:, 2].min() > 0.45, "fell"
+    last10 = w["t"] >= t_run + 5.0
+    mean_v = float(w["vel"][last10, 0].mean())
+    gs = [g for g in _gait_states(probe) if ns_of(g) * 1e-9 >= t_run]
+    assert all(g.gait == GaitState.FLYING_TROT for g in gs), "left flying trot"
+    t_sky = gs[-1].t_sky
+    f = gs[-1].step_frequency
+    fc = sorted((m for m in probe.snapshot("/foot_contacts")
+                 if t_run * 1e9 <= ns_of(m) <= (t_run + 15.0) * 1e9), key=ns_of)
+    air = np.array([all(v.z < FLIGHT_FORCE for v in m.force) for m in fc])
+    t = np.array([ns_of(m) * 1e-9 for m in fc])
+    flights = []  # (start, duration)
+    start = None
+    for ti, a in zip(t, air):
+        if a and start is None:
+            start = ti
+        elif not a and start is not None:
+            flights.append((start, ti - start))
+            start = None
+    long_flights = [(s, d) for s, d in flights if d >= 0.020]
+    cycles = np.arange(t_run, t_run + 15.0 - 1.0 / f, 1.0 / f)
+    per_cycle = [sum(1 for s, _ in long_flights if c <= s < c + 1.0 / f) for c in cycles]
+    median_flight = float(np.median([d for _, d in long_flights])) if long_flights else 0.0
+    print(f"flying trot 3.2 m/s: mean vx last 10 s {mean_v:.3f} m/s, {len(long_flights)} "
+          f"flights >= 20 ms in {len(cycles)} cycles (min per cycle {min(per_cycle)}), "
+          f"median flight {1000 * median_flight:.0f} ms vs planned t_sky "
+          f"{1000 * t_sky:.0f} ms")
+    assert mean_v >= 3.0
+    assert min(per_cycle) >= 1
+    assert abs(median_flight - t_sky) <= 0.25 * t_sky
+
+
+def test_ten_manual_round_trips(graph, probe) -> None:
+    """Trot -> flying trot -> trot on manual requests, 10 times, without a fall."""
+    op = Operator(probe)
+    probe.subscribe("/gait_state", GaitState, QOS, keep=10)
+    start_full_graph(graph)
+    _to_flying_trot(op)
+    switches = []
+    for i in range(10):
+        for want, req in ((GaitState.FLYING_TROT, GaitRequest.FLYING_TROT),
+                          (GaitState.TROT, GaitRequest.TROT)):
+            op.gait(req)
+            wait_for(lambda: probe.last("/gait_state").gait == want, 120.0,
+                     f"round trip {i}: gait {want}")
+            switches.append((round(op.clock(), 2), want))
+            t = op.clock()
+            op.wait_until(t + 1.0)  # hold the gait for a moment
+    w = op.window(0.0, op.clock())
+    print(f"10 round trips: {len(switches)} switches, lowest torso {w['pos'][:, 2].min():.3f} "
+          f"m, max |roll| {np.degrees(np.abs(w['rpy'][:, 0]).max()):.1f} deg")
+    assert w["pos"][:, 2].min() > 0.45
+    assert len(switches) == 20
+
+
+def test_auto_mode_speed_ramp_up_and_down(graph, probe) -> None:
+    """AUTO under a ramp 0 -> 3.2 -> 0 m/s switches up and back down, with reasons."""
+    op = Operator(probe)
+    probe.subscribe("/gait_state", GaitState, QOS, keep=40000)
+    start_full_graph(graph)
+    op.wait_until(0.5, 60.0)
+    op.gait(GaitRequest.AUTO)
+    t = 1.0
+    for v in np.arange(0.25, 3.21, 0.25).tolist() + [3.2] * 4 + \
+            np.arange(3.0, -0.01, -0.25).tolist():
+        op.wait_until(t)
+        op.cmd(v)
+        t += 0.5
+    op.wait_until(t + 3.0)
+    gs = _gait_states(probe)
+    changes = [(ns_of(b) * 1e-9, a.gait, b.gait, b.transition_reason)
+               for a, b in zip(gs, gs[1:]) if a.gait != b.gait]
+    print("auto mode gait changes: " + "; ".join(f"{t:.2f} s {a}->{b} ({r})"
+                                                for t, a, b, r in changes))
+    ups = [c for c in changes if c[1] == GaitState.TROT and c[2] == GaitState.FLYING_TROT]
+    downs = [c for c in changes if c[1] == GaitState.FLYING_TROT and c[2] == GaitState.TROT]
+    assert ups and "auto_up_speed" in ups[0][3]
+    assert downs and "auto_down_speed" in downs[-1][3]
+    assert ups[0][0] < downs[-1][0]
+    assert op.window(0.0, op.clock())["pos"][:, 2].min() > 0.45
+
+
+def test_auto_mode_push_falls_back_to_trot(graph, probe) -> None:
+    """A lateral push in AUTO flying trot makes the FSM fall back to trot, citing attitude."""
+    op = Operator(probe)
+    probe.subscribe("/gait_state", GaitState, QOS, keep=40000)
+    start_full_graph(graph)
+    op.wait_until(0.5, 60.0)
+    op.gait(GaitRequest.AUTO)
+    op.cmd(1.0)
+    op.wait_until(4.0)
+    op.cmd(2.5)
+    wait_for(lambda: probe.last("/gait_state").gait == GaitState.FLYING_TROT, 120.0,
+             "auto flying trot")
+    t = op.clock() + 3.0
+    push = probe.node.create_publisher(WrenchStamped, "/disturbance", QOS)
+    w = WrenchStamped()
+    w.header.stamp.sec, w.header.stamp.nanosec = int(t), int(round((t % 1.0) * 1e9))
+    w.wrench.force.y = 1500.0  # 0.2 s: 300 N s, about 1 m/s sideways (4 kN tipped it over)
+    push.publish(w)
+    op.wait_until(t + 4.0)
+    gs = [g for g in _gait_states(probe) if ns_of(g) * 1e-9 >= t]
+    downs = [g for a, g in zip(gs, gs[1:])
+             if a.gait == GaitState.FLYING_TROT and g.gait == GaitState.TROT]
+    print(f"push in auto flying trot: {[d.transition_reason for d in downs]}")
+    assert downs, "no fall-back to trot"
+    reason = downs[0].transition_reason
+    assert "safety" in reason and ("theta_lim" in reason or "attitude" in reason)
+    assert op.window(t, t + 4.0)["pos"][:, 2].min() > 0.45
