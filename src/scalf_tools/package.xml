@@ -18,6 +18,18 @@
   <exec_depend>scalf_vmc</exec_depend>
   <exec_depend>scalf_gait_fsm</exec_depend>
   <exec_depend>scalf_planner</exec_depend>
+  <!-- recorder, replay, analysis -->
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <!-- rosbags, mcap (and lz4, a rosbags dependency) have no rosdep keys: pinned in
+       scripts/requirements.txt and installed by scripts/setup.sh -->
 
   <export>
     <build_type>ament_python</build_type>

@@ -24,6 +24,9 @@ setup(
         "console_scripts": [
             "msg_selftest = scalf_tools.msg_selftest:main",
             "demo_operator = scalf_tools.demo_operator:main",
+            "record = scalf_tools.record_node:main",
+            "replay = scalf_tools.replay_node:main",
+            "analyze = scalf_tools.analyze:main",
         ],
     },
 )
