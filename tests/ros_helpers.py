@@ -17,13 +17,13 @@ class PdCommander:
     """Answers every /joint_states with a PD-to-home /joint_commands of the same stamp."""
 
     def __init__(self, probe, kp: float = KP, kd: float = KD,
-                 extra: Callable[[int], None] | None = None) -> None:
+                 extra: Callable[[int], None] | None = None, enabled: bool = True) -> None:
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         from sensor_msgs.msg import JointState
 
         self.params = load_robot_params()
         self.kp, self.kd = kp, kd
-        self.enabled = True
+        self.enabled = enabled  # False: start answering later (set `enabled`)
         self.count = 0
         self.lock = threading.Lock()
         self.extra = extra
