@@ -126,14 +126,20 @@ def spin_events(node: Node) -> None:
         from rclpy.executors import SingleThreadedExecutor
         executor = SingleThreadedExecutor()
     executor.add_node(node)
+    from rclpy.task import Future
+
+    never = Future()
     try:
-        # EventsExecutor.spin() does not return on SIGINT (rclpy 7.1.6, measured): loop on
-        # spin_once so the context's shutdown is seen within 0.1 s.
+        # EventsExecutor.spin() does not return on SIGINT (rclpy 7.1.6, measured), and
+        # spin_once() pays Python overhead per event: spin_until_future_complete on a future
+        # that never completes dispatches events natively and returns every 0.1 s (or
+        # raises ExternalShutdownException on shutdown, which run_node handles).
         while node.context.ok():
             try:
-                executor.spin_once(timeout_sec=0.1)
-            except Exception:  # noqa: BLE001 - a callback racing the SIGINT shutdown
-                if node.context.ok():
+                executor.spin_until_future_complete(never, timeout_sec=0.1)
+            except Exception as exc:  # noqa: BLE001 - a callback racing the SIGINT shutdown
+                if node.context.ok() or isinstance(exc, (KeyboardInterrupt,
+                                                         ExternalShutdownException)):
                     raise
                 break
     finally:
