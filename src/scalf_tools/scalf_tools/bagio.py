@@ -27,7 +27,7 @@ import sys
 import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, BinaryIO, Iterable, Iterator
+from typing import Any, Iterable, Iterator
 
 import yaml
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability
@@ -578,19 +578,32 @@ class SalvagedBag(Bag):
         return max(m[0] for m in self._msgs) if self._msgs else 0
 
 
-def open_bag(path: str | Path, quiet: bool = False, stream: BinaryIO | Any = None) -> Bag:
+def open_bag(path: str | Path, quiet: bool = False, stream: Any = None,
+             verify: bool = True) -> Bag:
     """Open a bag directory or .mcap: rosbags if it can, else the intact part (with a reason).
 
-    The reason rosbags gave is printed to `stream` (stderr) unless `quiet`, and is the first
-    entry of `bag.problems`.
+    With `verify`, every chunk is read once through rosbags (which checks the chunk CRCs), so
+    a corrupt chunk in an otherwise complete file is found here and not halfway through a
+    replay. The reason rosbags gave is printed to `stream` (stderr) unless `quiet`, and is
+    the first entry of `bag.problems`.
     """
     p = Path(path)
     if not p.exists():
         raise BagError(f"{p}: no such bag")
     try:
-        return RosbagsBag(p)
+        bag = RosbagsBag(p)
     except Exception as exc:  # noqa: BLE001 - rosbags raises several error types
         reason = f"rosbags cannot open {p}: {exc}".strip()
+    else:
+        if not verify:
+            return bag
+        try:
+            for _ in bag._reader.messages():
+                pass
+            return bag
+        except Exception as exc:  # noqa: BLE001
+            bag.close()
+            reason = f"rosbags cannot read {p}: {exc}".strip()
     if p.is_dir() and not list(p.glob("*.mcap")):
         raise BagError(f"{reason}; and there is no .mcap file to salvage")
     bag = SalvagedBag(p, reason)

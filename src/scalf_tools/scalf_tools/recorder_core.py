@@ -84,6 +84,7 @@ class SimTimeStamper:
         self._pending: list[_Pending] = []
         self._order = itertools.count()
         self.first_clock_ns: int | None = None
+        self._trimmed = False
 
     def add_clock(self, sim_ns: int, source_ts: int, now_ns: int, item: Any = None
                   ) -> list[Stamped]:
@@ -106,7 +107,7 @@ class SimTimeStamper:
         """Sim time of a publication at `source_ts` with the clocks known now."""
         i = bisect.bisect_right(self._clock_src, source_ts)
         if i == 0:
-            return self.first_clock_ns or 0
+            return self._clock_val[0] if self._trimmed else (self.first_clock_ns or 0)
         return self._clock_val[i - 1]
 
     def poll(self, now_ns: int) -> list[Stamped]:
@@ -142,6 +143,7 @@ class SimTimeStamper:
         if cut > 1000:  # in batches: deleting the head of a list is O(n)
             del self._clock_src[:cut]
             del self._clock_val[:cut]
+            self._trimmed = True
 
     @property
     def pending(self) -> int:
