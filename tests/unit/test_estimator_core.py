@@ -38,6 +38,17 @@ NONE = np.zeros(4, dtype=bool)
 G1 = np.array([False, True, True, False])  # LF, RH
 
 
+def core(**overrides) -> EstimatorCore:
+    """A filter with the default parameters except ``overrides``, for point feet.
+
+    The generator's feet are points: a stance foot centre stays put however its shank turns.
+    The estimator's default foot model is a rolling sphere (``foot_rolling``), whose centre
+    moves as the shank turns; the tests on synthetic data switch it off, except the ones
+    that generate rolling feet.
+    """
+    return EstimatorCore(PARAMS, EstimatorConfig(**{"foot_rolling": False, **overrides}))
+
+
 @dataclass
 class Truth:
     """Torso and feet at one instant (world frame)."""
@@ -150,7 +161,7 @@ def test_config_file_matches_dataclass() -> None:
 
 def test_not_ready_until_two_feet_touch() -> None:
     """Start-up waits for >= 2 stance feet, then puts the ground at z = 0."""
-    est = EstimatorCore(PARAMS)
+    est = core()
     syn = Synth(noise=False)
     p = np.array([0.0, 0.0, PARAMS.stand_height])
     tr = Truth(p, np.zeros(3), np.zeros(3), yaw_rot(0.0), np.zeros(3),
@@ -168,7 +179,7 @@ def test_stance_velocity_converges_and_position_does_not_drift() -> None:
     """4-foot stance, body at constant velocity and yaw rate: v from 0 to truth in ms."""
     v = np.array([0.8, 0.2, 0.0])
     truths = moving_stance(v, 300, yaw_rate=0.3)
-    est = EstimatorCore(PARAMS)
+    est = core()
     outs = run(est, Synth(seed=1), truths, [ALL] * len(truths))
     err = np.array([np.linalg.norm(o.velocity_world - tr.v) for o, tr in zip(outs, truths)])
     assert err[0] > 0.3  # the filter starts at rest, so there is something to converge
@@ -181,6 +192,7 @@ def test_stance_velocity_converges_and_position_does_not_drift() -> None:
     vb_true = truths[-1].rot.inv().apply(v)
     assert np.allclose(outs[-1].velocity_body, vb_true, atol=0.02)
     assert all(o.stance.all() and not o.slipping.any() and o.faults == 0 for o in outs)
+    assert not any(o.imu_leg_mismatch for o in outs)
 
 
 def _stance_then_flight(n_stance: int, n_flight: int, v0: np.ndarray,
@@ -211,7 +223,7 @@ def test_flight_follows_ballistic_truth() -> None:
     """No stance foot and a zero accelerometer reading (free fall): v and p stay ballistic."""
     v0 = np.array([1.5, 0.1, 0.6])
     truths, contacts = _stance_then_flight(150, 125, v0)  # 0.3 s stance, 0.25 s flight
-    est = EstimatorCore(PARAMS)
+    est = core()
     outs = run(est, Synth(seed=2), truths, contacts)
     k_to = 150
     assert all(not o.stance.any() for o in outs[k_to:])
@@ -234,10 +246,8 @@ def test_imu_lever_arm_is_compensated() -> None:
     offset = np.array([0.4, 0.0, 0.0])
     truths, contacts = _stance_then_flight(150, 125, v0, w_body=np.array([0.0, 0.0, 3.0]))
     errs = {}
-    for name, cfg in (("set", EstimatorConfig(imu_position_body=tuple(offset))),
-                      ("unset", EstimatorConfig())):
-        outs = run(EstimatorCore(PARAMS, cfg), Synth(seed=16, imu_offset=offset), truths,
-                   contacts)
+    for name, est in (("set", core(imu_position_body=tuple(offset))), ("unset", core())):
+        outs = run(est, Synth(seed=16, imu_offset=offset), truths, contacts)
         errs[name] = np.linalg.norm(outs[-1].velocity_world - truths[-1].v)
     assert errs["set"] < 0.03
     assert errs["unset"] > 0.3
@@ -259,13 +269,266 @@ def test_touchdown_after_flight_is_not_a_slip() -> None:
         truths.append(Truth(p, v_land.copy(), np.zeros(3), last.rot, np.zeros(3),
                             feet.copy(), np.zeros((4, 3))))
     contacts += [~G1] * n_land
-    outs = run(EstimatorCore(PARAMS), Synth(seed=13), truths, contacts)
+    outs = run(core(), Synth(seed=13), truths, contacts)
     k_td = n_st + n_fl
     assert np.linalg.norm(outs[k_td - 1].velocity_world - last.v) < 0.03
     assert not any(o.slipping.any() for o in outs)
     err = [np.linalg.norm(o.velocity_world - tr.v) for o, tr in zip(outs, truths)]
     assert err[k_td] > 0.3  # the jump is real
     assert max(err[k_td + 25:]) < 0.05  # 50 ms after touch-down
+    # the legs took over because they disagreed with the IMU by more than a foot can sink
+    assert not any(o.imu_leg_mismatch for o in outs[:k_td])
+    assert any(o.imu_leg_mismatch for o in outs[k_td:k_td + 25])
+
+
+# ---------------------------------------------------------------- attitude, ground, feet
+def _wxyz(rot: Rotation) -> np.ndarray:
+    x, y, z, w = rot.as_quat()
+    return np.array([w, x, y, z])
+
+
+def _att_err(out, tr: Truth) -> np.ndarray:
+    """Orientation error of an output as a world rotation vector [rad]."""
+    w, x, y, z = out.quat_wxyz
+    return (Rotation.from_quat([x, y, z, w]) * tr.rot.inv()).as_rotvec()
+
+
+def test_attitude_filter_averages_the_quaternion_noise() -> None:
+    """IMU quaternion with 2 mrad white noise per axis: fused with the gyro, the tilt error
+    is a small fraction of the measurement's, and yaw follows the turning torso."""
+    n = 600
+    truths = moving_stance(np.array([0.3, 0.0, 0.0]), n, yaw_rate=0.5)
+    rms = {}
+    for tau in (0.2, 0.0):
+        rng = np.random.default_rng(21)
+
+        def mutate(k: int, meas: dict) -> None:
+            w, x, y, z = meas["imu_quat_wxyz"]
+            noisy = (Rotation.from_quat([x, y, z, w])
+                     * Rotation.from_rotvec(0.002 * rng.standard_normal(3)))
+            meas["imu_quat_wxyz"] = _wxyz(noisy)
+
+        outs = run(core(attitude_time_constant=tau), Synth(seed=17), truths, [ALL] * n,
+                   mutate=mutate)
+        err = np.array([_att_err(o, tr) for o, tr in zip(outs, truths)])[100:]
+        rms[tau] = math.sqrt(float(np.mean(np.sum(err[:, :2] ** 2, axis=1))))
+        if tau > 0.0:
+            assert np.abs(err[:, :2]).max() < 1.0e-3
+            assert np.abs(err[:, 2]).max() < 1.5e-3  # yaw: no lag behind the 0.5 rad/s turn
+    assert rms[0.0] == pytest.approx(0.002 * math.sqrt(2.0), rel=0.15)  # raw IMU
+    assert rms[0.2] < 0.2 * rms[0.0]
+
+
+def test_attitude_takes_a_far_off_imu_quaternion_at_once() -> None:
+    """An IMU quaternion that jumps by more than ``attitude_reset_angle`` (an IMU that
+    re-aligned) is taken as it is, not filtered in."""
+    truths = moving_stance(np.zeros(3), 60)
+    jump = Rotation.from_rotvec([0.0, 0.0, 0.5])
+
+    def mutate(k: int, meas: dict) -> None:
+        if k >= 30:
+            w, x, y, z = meas["imu_quat_wxyz"]
+            meas["imu_quat_wxyz"] = _wxyz(jump * Rotation.from_quat([x, y, z, w]))
+
+    outs = run(core(), Synth(seed=18), truths, [ALL] * 60, mutate=mutate)
+    assert abs(_att_err(outs[29], truths[29])[2]) < 1e-3
+    assert _att_err(outs[30], truths[30])[2] == pytest.approx(0.5, abs=1e-3)
+
+
+def test_start_up_after_a_drop_takes_the_velocity_of_the_fall() -> None:
+    """The robot falls from rest onto its feet: at the first contact the legs still move
+    with the torso and cannot tell its velocity, the IMU integrated since it started can
+    (less the leak of ``startup_velocity_time_constant``: t / (2 tau) of it, 6 % here)."""
+    p0 = np.array([0.0, 0.0, PARAMS.stand_height + 0.02])
+    n_fall = 32  # 64 ms of free fall: 2 cm
+    truths = []
+    for k in range(n_fall + 1):
+        t = k * DT
+        p = p0 + 0.5 * G * t * t
+        v = G * t
+        truths.append(Truth(p, v, G.copy(), Rotation.identity(), np.zeros(3),
+                            stand_feet(p, Rotation.identity()), np.tile(v, (4, 1))))
+    contacts = [NONE] * n_fall + [ALL]
+    for tau, want in ((0.5, truths[-1].v), (0.0, np.zeros(3))):
+        outs = run(core(startup_velocity_time_constant=tau), Synth(seed=19), truths,
+                   contacts)
+        assert not outs[-2].ready and outs[-1].ready
+        assert np.allclose(outs[-1].velocity_world, want, atol=0.05)
+
+
+def _vertical_path(p0: np.ndarray, acc: list) -> list:
+    """Torso positions and velocities for per-tick vertical accelerations: acc[k] acts over
+    the tick that ends at sample k, which is how the filter reads an accelerometer sample."""
+    p, v = p0.copy(), np.zeros(3)
+    out = []
+    for a in acc:
+        a3 = np.array([0.0, 0.0, a])
+        p = p + v * DT + 0.5 * a3 * DT * DT
+        v = v + a3 * DT
+        out.append((p, v, a3))
+    return out
+
+
+def _sink(t: float, depth: float, settle: float) -> tuple[float, float]:
+    """How far a landing foot has sunk into a compliant ground t after touch-down, and how
+    fast: ``depth`` within 15 ms (at up to 1.6 m/s for 15 mm, as in a hard landing in the
+    MuJoCo model), then back to ``settle`` over 50 ms as the load peak passes."""
+    t1, t2 = 0.015, 0.05
+    if t <= 0.0 or depth <= 0.0:
+        return 0.0, 0.0
+    if t <= t1:
+        return (depth * (1.0 - math.cos(math.pi * t / t1)) / 2,
+                depth * math.pi / (2 * t1) * math.sin(math.pi * t / t1))
+    if t <= t1 + t2:
+        u = math.pi * (t - t1) / t2
+        return (settle + (depth - settle) * (1.0 + math.cos(u)) / 2,
+                -(depth - settle) * math.pi / (2 * t2) * math.sin(u))
+    return settle, 0.0
+
+
+def _hop(n_rest: int, n_push: int, a_up: float, n_land: int, rebound: float,
+         sink: tuple[float, float] = (0.0, 0.0), n_fl: int | None = None):
+    """Stand, push off at a_up for n_push ticks while the unloading feet spring back
+    ``rebound`` out of the ground (last half of the push), fly with the legs held in the
+    stand pose (n_fl ticks, by default until the torso is back at its stand height, so the
+    feet land on the ground they left), land and brake to
+    rest in 50 ms while the feet sink ``sink = (depth, settle)`` into the ground (see
+    _sink). Returns truths, contacts, the landing ground z and (k_to, k_td)."""
+    if n_fl is None:
+        v_to, g = a_up * n_push * DT, -G[2]
+        h_push = 0.5 * a_up * (n_push * DT) ** 2
+        n_fl = int(round((v_to + math.sqrt(v_to ** 2 + 2.0 * g * h_push)) / g / DT))
+    p0 = np.array([0.0, 0.0, PARAMS.stand_height])
+    p_b = KIN.hip_positions + PARAMS.stand_foot_positions
+    acc = [0.0] * (n_rest + 1) + [a_up] * n_push + [G[2]] * n_fl
+    path = _vertical_path(p0, acc)
+    v_td = path[-1][1][2] + G[2] * DT
+    acc += [G[2]] + [-v_td / (25 * DT)] * 25 + [0.0] * (n_land - 26)
+    path = _vertical_path(p0, acc)
+    feet0 = p0 + p_b - [0.0, 0.0, rebound]  # loaded: sunk by the rebound
+    truths, contacts = [], []
+    k_to, k_td = n_rest + 1 + n_push, n_rest + 1 + n_push + n_fl
+    half = n_push // 2
+    feet_land = None
+    for k, (p, v, a) in enumerate(path):
+        if k < k_to:
+            up = rebound * min(max(k - (k_to - half), 0) / half, 1.0)
+            feet_v = np.zeros((4, 3))
+            if k_to - half <= k < k_to:
+                feet_v[:, 2] = rebound / (half * DT)
+            tr = Truth(p, v, a, Rotation.identity(), np.zeros(3), feet0 + [0, 0, up], feet_v)
+            contacts.append(ALL)
+        elif k < k_td:
+            tr = Truth(p, v, a, Rotation.identity(), np.zeros(3), p + p_b, np.tile(v, (4, 1)))
+            contacts.append(NONE)
+        else:
+            if feet_land is None:
+                feet_land = p + p_b
+            depth, rate = _sink((k - k_td) * DT, *sink)
+            tr = Truth(p, v, a, Rotation.identity(), np.zeros(3),
+                       feet_land - [0.0, 0.0, depth], np.tile([0.0, 0.0, -rate], (4, 1)))
+            contacts.append(ALL)
+        truths.append(tr)
+    ground = float(feet_land[0, 2] - R_FOOT) if feet_land is not None else 0.0
+    return truths, contacts, ground, (k_to, k_td)
+
+
+def test_feet_sinking_into_the_ground_at_a_landing_do_not_move_the_height() -> None:
+    """A hard landing (2.4 m/s): the feet sink 15 mm into a compliant ground within 15 ms
+    and spring back to 3 mm over 50 ms. The ground stays where the feet touched down, and
+    through the sinking (in the touch-down ramp) the torso height follows the IMU, not the
+    legs; the spring-back, at full trust, drags it by less than the sink. (The filter that
+    took the raw kinematics at touch-down was 5 cm off here.)"""
+    truths, contacts, ground, (k_to, k_td) = _hop(100, 50, 20.0, 150, rebound=0.0,
+                                                  sink=(0.015, 0.003))
+    assert truths[k_td].v[2] < -2.0 and abs(ground) < 0.005
+    assert min(tr.feet[0, 2] for tr in truths) < ground + R_FOOT - 0.0145
+    outs = run(core(), Synth(seed=20), truths, contacts)
+    err = np.array([o.height_above_ground - (tr.p[2] - ground)
+                    for o, tr in zip(outs[k_td:], truths[k_td:])])
+    assert np.abs(err[:8]).max() < 0.004  # sinking
+    assert np.abs(err).max() < 0.012  # springing back
+    # the footholds are where the feet touched down (taken midway between the last swing
+    # and the first contact tick: within v dt / 2 = 2.5 mm), the sinking does not lower them
+    assert all(abs(o.ground_height - ground) < 0.0035 for o in outs[k_td + 25:])
+    assert np.ptp([o.ground_height for o in outs[k_td + 25:]]) < 0.0005
+    assert not any(o.imu_leg_mismatch or o.slipping.any() for o in outs)
+
+
+def test_feet_springing_back_at_lift_off_do_not_bias_the_flight() -> None:
+    """The torso accelerates up at 8 m/s^2 for 60 ms on the stance legs while the unloading
+    feet spring back 3 mm out of the ground, then flies: the legs' velocity, biased by the
+    feet's 0.1 m/s, is not what the flight integrates."""
+    truths, contacts, _, (k_to, k_td) = _hop(100, 30, 8.0, 10, rebound=0.003, n_fl=150)
+    outs = run(core(), Synth(seed=22), truths, contacts)
+    err = np.array([o.height_above_ground - tr.p[2] for o, tr in zip(outs, truths)])
+    assert abs(outs[k_to].velocity_world[2] - truths[k_to].v[2]) < 0.01
+    assert np.abs(err[:k_td]).max() < 0.004
+
+
+def test_landing_after_a_drifting_flight_blends_the_ground_in() -> None:
+    """A hop with an accelerometer bias of 1 m/s^2 in the flight: the torso estimate drifts;
+    at touch-down the new footholds carry that drift and the height above ground is pulled
+    back to the truth smoothly (``ground_blend_time``), not in a step."""
+    truths, contacts, ground, (k_to, k_td) = _hop(100, 30, 10.0, 100, rebound=0.0)
+    assert abs(ground) < 0.005
+
+    def mutate(k: int, meas: dict) -> None:
+        if k_to <= k < k_td:
+            meas["accel"] = meas["accel"] + [0.0, 0.0, 1.0]
+
+    for blend in (0.02, 0.0):
+        outs = run(core(ground_blend_time=blend), Synth(seed=24), truths, contacts,
+                   mutate=mutate)
+        err = np.array([o.height_above_ground - (tr.p[2] - (ground if k >= k_td else 0.0))
+                        for k, (o, tr) in enumerate(zip(outs, truths))])
+        assert err[k_td - 1] > 0.005  # the flight drifted
+        step = np.abs(np.diff(err[k_td - 5:k_td + 20])).max()
+        if blend > 0.0:
+            assert step < 0.4 * err[k_td - 1]
+            assert abs(err[k_td + 50]) < 0.002
+        else:
+            assert step > 0.8 * err[k_td - 1]  # the new footholds snap the ground
+
+
+def _rolling_stance(v: np.ndarray, n: int) -> list:
+    """Four-foot stance, the torso moving at v: the foot spheres roll as the shanks turn,
+    so their centres move at w_shank x (0, 0, r)."""
+    p0 = np.array([0.0, 0.0, PARAMS.stand_height]) - v * (n * DT / 2)
+    feet = stand_feet(np.array([0.0, 0.0, PARAMS.stand_height]), Rotation.identity())
+    feet_v = np.zeros((4, 3))
+    out = []
+    for k in range(n):
+        p = p0 + v * k * DT
+        # shank pitch rates from the joint rates of the current foot motion (2 iterations)
+        for _ in range(2):
+            for i in range(4):
+                p_leg = feet[i] - p - KIN.hip_positions[i]
+                q3 = KIN.ik(i, p_leg)
+                qd3 = np.linalg.solve(KIN.jacobian(i, q3), feet_v[i] - v)
+                w = np.array([qd3[0], (qd3[1] + qd3[2]) * math.cos(q3[0]),
+                              (qd3[1] + qd3[2]) * math.sin(q3[0])])
+                feet_v[i] = R_FOOT * np.array([w[1], -w[0], 0.0])
+        out.append(Truth(p, v.copy(), np.zeros(3), Rotation.identity(), np.zeros(3),
+                         feet.copy(), feet_v.copy()))
+        feet = feet + feet_v * DT
+    return out
+
+
+def test_rolling_feet_do_not_bias_the_stance_velocity() -> None:
+    """Torso at 1.5 m/s over four rolling foot spheres: the centres move forward at r times
+    the shank rate (~8 cm/s here); the rolling model keeps the velocity, a point-foot model
+    reads the torso that much slower."""
+    v = np.array([1.5, 0.0, 0.0])
+    truths = _rolling_stance(v, 200)
+    assert np.mean([tr.feet_v[0, 0] for tr in truths]) > 0.05
+    bias = {}
+    for rolling in (True, False):
+        outs = run(core(foot_rolling=rolling), Synth(seed=23), truths, [ALL] * 200)
+        bias[rolling] = np.mean([o.velocity_world[0] - tr.v[0]
+                                 for o, tr in zip(outs[100:], truths[100:])])
+    assert abs(bias[True]) < 0.01
+    assert bias[False] < -0.04
 
 
 def _slip_scenario(slip_detection: bool, onset: float = 0.0):
@@ -281,8 +544,7 @@ def _slip_scenario(slip_detection: bool, onset: float = 0.0):
             tr.feet_v[2] = v_slip * (min(1.0, (k - n0) * DT / onset) if onset > 0 else 1.0)
         s = s + tr.feet_v[2] * DT
         tr.feet[2] = tr.feet[2] + s - tr.feet_v[2] * DT  # position at the start of the step
-    cfg = EstimatorConfig(slip_detection=slip_detection)
-    est = EstimatorCore(PARAMS, cfg)
+    est = core(slip_detection=slip_detection)
     outs = run(est, Synth(seed=3), truths, [G1] * len(truths))
     err = np.array([np.linalg.norm(o.velocity_world - tr.v) for o, tr in zip(outs, truths)])
     return outs, err, (n0, n0 + n_slip)
@@ -309,7 +571,7 @@ def test_gradual_slip_is_blamed_on_the_right_foot() -> None:
     assert flags[k0 + 15:k1, 2].all() and not flags[:, [0, 1, 3]].any()
     assert err[50:].max() < 0.08
     _, err_off, _ = _slip_scenario(slip_detection=False, onset=0.02)
-    assert err_off[k0:k1].max() > 0.2
+    assert err_off[k0:k1].max() > 0.15
 
 
 def test_slip_detection_matters() -> None:
@@ -335,7 +597,7 @@ def test_imu_dropout_is_bridged_then_flagged() -> None:
             meas["imu_quat_wxyz"] = np.array([np.nan, 0.0, 0.0, 0.0])
         meas["imu_stamp"] = (k - 1 if k == stale else k) * DT
 
-    est = EstimatorCore(PARAMS)
+    est = core()
     outs = run(est, Synth(seed=4), truths, [ALL] * n, mutate=mutate)
     drop = np.array([o.imu_dropout for o in outs])
     fault = np.array([o.imu_fault for o in outs])
@@ -364,7 +626,7 @@ def test_imu_none_and_bad_quaternion_rejected() -> None:
         if k == 20:
             meas["imu_quat_wxyz"] = 2.0 * meas["imu_quat_wxyz"]
 
-    outs = run(EstimatorCore(PARAMS), Synth(seed=5), truths, [ALL] * 30, mutate=mutate)
+    outs = run(core(), Synth(seed=5), truths, [ALL] * 30, mutate=mutate)
     assert [k for k, o in enumerate(outs) if o.imu_dropout] == [10, 20]
 
 
@@ -379,7 +641,7 @@ def test_nan_joints_skip_the_correction() -> None:
         if k == 95:
             meas["joint_q12"] = None
 
-    outs = run(EstimatorCore(PARAMS), Synth(seed=14), truths, [ALL] * 150, mutate=mutate)
+    outs = run(core(), Synth(seed=14), truths, [ALL] * 150, mutate=mutate)
     assert [k for k, o in enumerate(outs) if o.joint_fault] == [*range(80, 90), 95]
     assert all(np.isfinite(o.position).all() and np.isfinite(o.velocity_world).all()
                for o in outs)
@@ -395,7 +657,7 @@ def test_contact_claimed_by_a_lifted_foot_is_a_fault() -> None:
         tr.feet[0] = tr.feet[0] + [0.0, 0.0, lift]
         if 100 <= k < 150:
             tr.feet_v[0] = [0.0, 0.0, 0.2 / (50 * DT)]
-    outs = run(EstimatorCore(PARAMS), Synth(seed=15), truths, [ALL] * 250)
+    outs = run(core(), Synth(seed=15), truths, [ALL] * 250)
     assert not any(o.contact_fault.any() for o in outs[:100])
     assert any(o.slipping[0] for o in outs[100:150])  # a moving "stance" foot
     assert all(o.contact_fault[0] and o.faults & FAULT_CONTACT for o in outs[150:])
@@ -427,7 +689,7 @@ def test_terrain_pitch_on_20_deg_slope(yaw: float, pitch: float, roll: float) ->
               for _ in range(300)]
     # first 0.2 s on all feet, then a trot: diagonal pairs alternate every 0.1 s
     contacts = [ALL] * 100 + [G1 if (k // 50) % 2 == 0 else ~G1 for k in range(200)]
-    outs = run(EstimatorCore(PARAMS), Synth(seed=6), truths, contacts)
+    outs = run(core(), Synth(seed=6), truths, contacts)
     assert math.degrees(outs[0].terrain_pitch) == pytest.approx(pitch, abs=1.0)
     for o in outs[100:]:
         assert math.degrees(o.terrain_pitch) == pytest.approx(pitch, abs=1.0)
@@ -445,7 +707,7 @@ def test_terrain_pitch_from_two_diagonal_feet_only() -> None:
     feet = stand_feet(p, rot)
     truths = [Truth(p, np.zeros(3), np.zeros(3), rot, np.zeros(3), feet, np.zeros((4, 3)))
               for _ in range(200)]
-    outs = run(EstimatorCore(PARAMS), Synth(seed=7), truths, [G1] * 200)
+    outs = run(core(), Synth(seed=7), truths, [G1] * 200)
     assert math.degrees(outs[-1].terrain_pitch) == pytest.approx(-20.0, abs=1.0)
 
 
@@ -465,7 +727,7 @@ def test_terrain_pitch_is_low_pass_filtered() -> None:
                      np.zeros((4, 3))) for _ in range(250)]
     # the front feet lift (swing) while moving up, then touch down again
     contacts = [ALL] * 45 + [np.array([0, 0, 1, 1], bool)] * 10 + [ALL] * 245
-    outs = run(EstimatorCore(PARAMS), Synth(seed=8, noise=False), truths, contacts)
+    outs = run(core(), Synth(seed=8, noise=False), truths, contacts)
     pitch = np.degrees([o.terrain_pitch for o in outs])
     assert abs(pitch[44]) < 0.1
     tau = EstimatorConfig().terrain_time_constant
@@ -477,7 +739,7 @@ def test_terrain_pitch_is_low_pass_filtered() -> None:
 def test_contact_trust_input_deweights_a_leg() -> None:
     """A leg flagged in contact with trust 0 is not used; default trust ramps in."""
     truths = moving_stance(np.array([0.3, 0.0, 0.0]), 40)
-    est = EstimatorCore(PARAMS)
+    est = core()
     syn = Synth(seed=9)
     trust = np.array([1.0, 1.0, 1.0, 0.0])
     outs = [est.update(k * DT, DT, contact_flags4=ALL, contact_trust4=trust,
@@ -489,7 +751,7 @@ def test_contact_trust_input_deweights_a_leg() -> None:
 def test_reset_forgets_state() -> None:
     """After reset() the filter waits for contact again and starts at the new origin."""
     truths = moving_stance(np.array([0.5, 0.0, 0.0]), 50)
-    est = EstimatorCore(PARAMS)
+    est = core()
     run(est, Synth(seed=10), truths, [ALL] * 50)
     est.reset(initial_xy=(2.0, -1.0))
     syn = Synth(seed=11)
@@ -497,6 +759,26 @@ def test_reset_forgets_state() -> None:
     assert not out.ready
     out = est.update(1.002, DT, contact_flags4=ALL, **syn.sense(truths[0]))
     assert out.ready and np.allclose(out.position[:2], [2.0, -1.0], atol=1e-3)
+
+
+def test_leg_measurements_match_the_leg_kinematics() -> None:
+    """The filter's inlined kinematics give what LegKinematics gives: R p_b and
+    -R (J qd + w x p_b) for random joint angles, rates, attitude and body rate."""
+    rng = np.random.default_rng(25)
+    est = EstimatorCore(PARAMS)
+    for _ in range(20):
+        q12 = np.array(PARAMS.home_q) + rng.uniform(-0.4, 0.4, 12)
+        qd12 = rng.normal(0.0, 3.0, 12)
+        rot = Rotation.from_rotvec(rng.normal(0.0, 0.3, 3))
+        est.R = rot.as_matrix()
+        est.omega = rng.normal(0.0, 1.0, 3)
+        rel, vel = est._leg_measurements(q12, qd12)
+        for i in range(4):
+            q3, qd3 = q12[3 * i:3 * i + 3], qd12[3 * i:3 * i + 3]
+            p_b = KIN.foot_in_body(i, q3)
+            assert np.allclose(rel[i], est.R @ p_b, atol=1e-12)
+            want = -est.R @ (KIN.jacobian(i, q3) @ qd3 + np.cross(est.omega, p_b))
+            assert np.allclose(vel[i], want, atol=1e-12)
 
 
 def test_quat_to_matrix_matches_scipy() -> None:

@@ -7,18 +7,37 @@ state x = [p (3), v (3), f_0 .. f_3 (4 x 3)], all in the world frame ``odom`` (R
 p torso position (base_link origin B), v torso linear velocity, f_i foot i position.
 
 * Prediction: p += v dt + a dt^2 / 2, v += a dt with a = R (f_imu - b_a) + g the IMU
-  specific force rotated to the world by the IMU orientation R, plus gravity g = (0, 0, -g0).
-  Stance feet random-walk slowly; swing and slipping feet get a huge process noise so they
+  specific force rotated to the world by the fused orientation R, plus gravity
+  g = (0, 0, -g0); a sample is taken for the tick that ends at it (what the MuJoCo
+  accelerometer gives for the joint torques of that tick). ``accel_noise`` is the IMU's
+  real noise plus a margin, so over a flight, a touch-down and the first part of a stance
+  the vertical motion is the IMU's.
+  Stance feet random-walk slowly (faster in z: ``foot_stance_process_noise_z``, the foot
+  sinking into a compliant ground and springing back as its load changes); with
+  ``foot_rolling`` a stance foot's centre also moves at w_shank x r n (the sphere rolls,
+  its contact point stays). Swing and slipping feet get a huge process noise so they
   follow nothing but their own kinematic measurement and carry no information to the torso.
   In flight (no stance foot) the filter carries on by IMU prediction alone.
 * Measurements, per foot i, with p_b = foot_in_body(q_i) and J = jacobian(q_i):
     - relative position  f_i - p = R p_b                      (every foot, also in swing)
-    - body velocity      v = -R (J qd_i + w x p_b)            (stance feet only)
+    - body velocity      v = rolling velocity - R (J qd_i + w x p_b)  (stance feet only)
     - foot height        f_i,z = foot-centre plane at (f_i,x, f_i,y) (stance feet only)
-  The plane is fitted to the last stance positions (footholds) of the four feet, so the
-  height measurement is a flat-ish-terrain (coplanarity) prior that also holds on slopes;
-  feet further than ``height_gate`` from it skip it. Non-finite joint data skip the
+  The vertical body velocity is noisy (``foot_velocity_meas_noise_z``): a foot sinking into
+  the ground at a touch-down or springing back as it unloads before a lift-off moves at up
+  to ~2 m/s, and that bias would go straight into the height and into the velocity a flight
+  starts with. The plane is fitted to the footholds of the four feet: the point where each
+  foot touched down (midway between its last estimate before the contact and its first in
+  contact), taken once the contact is trusted and kept for the rest of the stance, so the
+  foot's compression under load does not lower the ground. The height measurement is a
+  weak (``foot_height_meas_noise``) flat-ish-terrain (coplanarity) prior that also holds on
+  slopes; feet further than ``height_gate`` from it skip it. Non-finite joint data skip the
   correction (``joint_fault``).
+* IMU against legs: the stance legs' mean velocity minus the predicted one, integrated with
+  a leak (``imu_leg_mismatch_time_constant``), is the displacement the two disagree on; a
+  foot's compression bounds it. Beyond ``imu_leg_mismatch_distance`` the prediction missed
+  something (an impact beyond the accelerometer's range, a bad sample): the acceleration
+  noise is raised to ``imu_fault_accel_noise`` for the tick and the legs take the velocity
+  over (``imu_leg_mismatch``).
 * Contact fault: a foot that reports contact but has moved more than
   ``contact_fault_distance`` from where it was when its stance began (touch-down ramp
   done) is flagged; it gives no height measurement and no foothold. (A plane residual
@@ -39,20 +58,30 @@ p torso position (base_link origin B), v torso linear velocity, f_i foot i posit
   estimate along; if all feet agree with each other (a hard landing the IMU prediction
   missed) nobody is flagged. A lone stance foot cannot be judged. A flagged foot is treated
   as a swing foot; the flag clears after the foot passed for ``slip_clear_time``.
-* Orientation and angular velocity are taken from the IMU (quaternion, gyro minus bias).
-  A rejected IMU sample (``None``, non-finite, a non-unit quaternion, out of range or not
-  newer than the last stamp) is replaced by the last good world acceleration and by the
-  last good angular velocity integrated into the orientation, for at most
-  ``imu_max_hold_time``; after that ``imu_fault`` is set and the prediction uses zero world
-  acceleration with a large acceleration noise, so the legs carry the velocity.
+* Orientation: a complementary filter integrates the gyro (minus bias) and pulls the result
+  toward the IMU quaternion with the time constant ``attitude_time_constant`` (all three
+  axes), which averages the quaternion's white noise while the gyro's random walk over that
+  time stays far smaller; an IMU quaternion more than ``attitude_reset_angle`` off is taken
+  as it is. Angular velocity is the gyro minus bias. A rejected IMU sample (``None``,
+  non-finite, a non-unit quaternion, out of range or not newer than the last stamp) is
+  replaced by the last good world acceleration and by the last good angular velocity
+  integrated into the orientation, for at most ``imu_max_hold_time``; after that
+  ``imu_fault`` is set and the prediction uses zero world acceleration with a large
+  acceleration noise, so the legs carry the velocity.
 * Start-up: the filter is not ``ready`` until a valid IMU sample and valid joints arrive
   together with >= ``min_stance_feet_ready`` (default 2) stance feet. It then initialises
   the torso at the reset (x, y), with z such that the stance feet touch flat ground at the
-  reset ground height (default 0 m: foot centres at z = foot_radius), zero velocity and
-  the feet from the kinematics. Before that the outputs are placeholders (ready = False).
+  reset ground height (default 0 m: foot centres at z = foot_radius), the feet from the
+  kinematics and the velocity integrated from the IMU since it started, with a leak of
+  time constant ``startup_velocity_time_constant`` (the robot starts at rest; a drop onto
+  its feet lands with the velocity of the fall, which the legs cannot tell at the first
+  contact, when the feet still move with the torso). Before that the outputs are
+  placeholders (ready = False).
 
 Height above ground = torso z minus the ground surface under the torso: the foot-centre
-plane at the torso (x, y) minus foot_radius / cos(slope).
+plane at the torso (x, y) minus foot_radius / cos(slope). When new footholds move that
+surface in a step (after a flight, by the drift of the torso estimate in the air; onto a
+stair), the step is blended in over ``ground_blend_time``.
 
 Terrain: ``terrain_pitch`` / ``terrain_roll`` are the pitch / roll (REP-103 signs, about
 the yaw-aligned frame's y / x axes) of the ground plane, low-pass filtered: the torso
@@ -86,17 +115,20 @@ _P, _V = slice(0, 3), slice(3, 6)
 class EstimatorConfig:
     """Noise parameters and thresholds (see config/estimator.yaml for units and meaning)."""
 
-    accel_noise: float = 0.3
+    accel_noise: float = 0.02
     position_process_noise: float = 0.002
     foot_stance_process_noise: float = 0.01
+    foot_stance_process_noise_z: float = 0.03
     foot_swing_process_noise: float = 10.0
     foot_position_meas_noise: float = 0.01
     foot_velocity_meas_noise: float = 0.1
-    foot_height_meas_noise: float = 0.02
+    foot_velocity_meas_noise_z: float = 1.0
+    foot_height_meas_noise: float = 0.2
     low_trust_inflation: float = 100.0
     stance_trust_min: float = 0.1
     touchdown_ramp_time: float = 0.02
     foothold_trust_min: float = 0.5
+    foot_rolling: bool = True
     slip_detection: bool = True
     slip_velocity_noise: float = 0.05
     slip_chi2_gate: float = 16.27
@@ -106,16 +138,22 @@ class EstimatorConfig:
     contact_fault_distance: float = 0.1
     imu_max_hold_time: float = 0.05
     imu_fault_accel_noise: float = 5.0
+    imu_leg_mismatch_distance: float = 0.025
+    imu_leg_mismatch_time_constant: float = 0.1
     imu_quat_norm_tol: float = 0.1
     imu_accel_max: float = 300.0
     imu_gyro_max: float = 40.0
     gyro_bias: Sequence[float] = (0.0, 0.0, 0.0)
     accel_bias: Sequence[float] = (0.0, 0.0, 0.0)
     imu_position_body: Sequence[float] = (0.0, 0.0, 0.0)
+    attitude_time_constant: float = 0.2
+    attitude_reset_angle: float = 0.2
     min_stance_feet_ready: int = 2
     ground_height_init: float = 0.0
     initial_velocity_std: float = 0.5
+    startup_velocity_time_constant: float = 0.5
     initial_position_std: float = 0.001
+    ground_blend_time: float = 0.02
     terrain_time_constant: float = 0.1
     terrain_prior_weight: float = 0.001
     terrain_roll_prior_ratio: float = 10.0
@@ -191,6 +229,7 @@ class EstimatorOutput:
     imu_fault: bool  # IMU rejected for longer than imu_max_hold_time
     joint_fault: bool  # joint sample not finite: leg measurements skipped
     faults: int = field(default=FAULT_NONE)  # bitmask of scalf_msgs/TorsoState FAULT_*
+    imu_leg_mismatch: bool = False  # legs and IMU disagree beyond a foot's compression
 
 
 def quat_to_matrix(q: np.ndarray) -> np.ndarray:
@@ -255,11 +294,17 @@ class EstimatorCore:
             config = EstimatorConfig.from_dict(config)
         self.cfg = config
         self.kin = LegKinematics(robot_params)
+        self._hips = [tuple(float(v) for v in h) for h in self.kin.hip_positions]
+        self._side_l0 = [s * self.kin.l0 for s in self.kin.side]
         self._h_full = _build_h_full()
         self._mask28 = np.ones(28, dtype=bool)
         lam = config.terrain_prior_weight
         self._terrain_lambda = np.diag([lam, lam * config.terrain_roll_prior_ratio])
         self._r_pos = np.full(12, config.foot_position_meas_noise ** 2)
+        sv, svz = config.foot_velocity_meas_noise, config.foot_velocity_meas_noise_z
+        self._r_vel = np.array([sv, sv, svz]) ** 2
+        sf, sfz = config.foot_stance_process_noise, config.foot_stance_process_noise_z
+        self._q_foot_stance = np.array([sf, sf, sfz]) ** 2
         i3 = np.arange(3)
         self._flat_pp = i3 * (NUM_STATES + 1)
         self._flat_vv = (i3 + 3) * (NUM_STATES + 1)
@@ -292,10 +337,17 @@ class EstimatorCore:
         self.quat = np.array([1.0, 0.0, 0.0, 0.0])
         self.R = np.eye(3)
         self.omega = np.zeros(3)
+        self._q_meas = self.quat.copy()
+        self._omega_prev: np.ndarray | None = None  # None: attitude not initialised
+        self._att_samples = 0  # IMU samples fused since the attitude was (re)initialised
         self._f_body = np.zeros(3)
         self._acc_world_good = np.zeros(3)
         self._imu_bad_time = 0.0
         self._imu_stamp: float | None = None
+        self._v_startup = np.zeros(3)  # leaky IMU velocity integral before ready
+        self._mismatch = np.zeros(3)  # leaky integral of legs' minus predicted velocity
+        self._ground_offset = 0.0  # output ground minus plane surface, decays to 0 [m]
+        self._startup_imu_seen = False
         # contacts
         self._stance_time = np.zeros(NUM_LEGS)
         self.slipping = np.zeros(NUM_LEGS, dtype=bool)
@@ -303,6 +355,10 @@ class EstimatorCore:
         self._v_ref = np.zeros(3)
         self._anchor = np.zeros((NUM_LEGS, 3))  # foot position when its stance began
         self._anchor_valid = np.zeros(NUM_LEGS, dtype=bool)
+        self._was_contact = np.zeros(NUM_LEGS, dtype=bool)
+        self._foot_prev = np.zeros((NUM_LEGS, 3))  # foot estimates of the previous tick
+        self._touchdown = np.zeros((NUM_LEGS, 3))  # estimated touch-down point this stance
+        self._touchdown_open = np.zeros(NUM_LEGS, dtype=bool)  # not yet made a foothold
         # terrain: footholds (world) and plane z = h + g . (xy - c)
         self.footholds = np.zeros((NUM_LEGS, 3))
         self.foothold_valid = np.zeros(NUM_LEGS, dtype=bool)
@@ -347,11 +403,72 @@ class EstimatorCore:
         n = math.sqrt(sq)
         if stamp is not None:
             self._imu_stamp = stamp
-        self.quat = q / n
-        self.R = quat_to_matrix(self.quat)
+        self._q_meas = q / n
         self._f_body = f - self.accel_bias
         self.omega = w - self.gyro_bias
         return True
+
+    def _update_attitude(self, dt: float, imu_ok: bool) -> None:
+        """Complementary attitude filter: gyro integration pulled toward the IMU quaternion.
+
+        The body rate (trapezoidal over the step) is integrated, then the estimate is turned
+        a fraction dt / (``attitude_time_constant`` + dt) of the way to the measured
+        quaternion (small-angle error, all three axes, so yaw follows the IMU's yaw too).
+        White orientation noise of the IMU is thus averaged over about that time constant
+        while the gyro's random walk over it stays far smaller. The first sample, and any
+        sample more than ``attitude_reset_angle`` away from the estimate, is taken as it is;
+        the gain starts at 1 / n for the n-th sample after that (a running mean) until it
+        reaches its steady value. Without a good sample the last good rate is integrated.
+        """
+        if not imu_ok:
+            if dt > 0.0:
+                self.quat = quat_integrate(self.quat, self.omega, dt)
+                self.R = quat_to_matrix(self.quat)
+            return
+        qm = self._q_meas
+        tau = self.cfg.attitude_time_constant
+        if self._omega_prev is None or tau <= 0.0:
+            self.quat = qm.copy()
+            self._att_samples = 1
+        else:
+            w0, x0, y0, z0 = self.quat.tolist()
+            if dt > 0.0:  # q * exp(w dt / 2), w the mean rate over the step
+                ox, oy, oz = (0.5 * (self._omega_prev + self.omega)).tolist()
+                rate = math.sqrt(ox * ox + oy * oy + oz * oz)
+                if rate * dt > 1e-12:
+                    c = math.cos(0.5 * rate * dt)
+                    sk = math.sin(0.5 * rate * dt) / rate
+                    dx, dy, dz = ox * sk, oy * sk, oz * sk
+                    w0, x0, y0, z0 = (w0 * c - x0 * dx - y0 * dy - z0 * dz,
+                                      w0 * dx + x0 * c + y0 * dz - z0 * dy,
+                                      w0 * dy - x0 * dz + y0 * c + z0 * dx,
+                                      w0 * dz + x0 * dy - y0 * dx + z0 * c)
+            w1, x1, y1, z1 = qm.tolist()
+            # body-frame error q^-1 * qm
+            ew = w0 * w1 + x0 * x1 + y0 * y1 + z0 * z1
+            ex = w0 * x1 - x0 * w1 - y0 * z1 + z0 * y1
+            ey = w0 * y1 + x0 * z1 - y0 * w1 - z0 * x1
+            ez = w0 * z1 - x0 * y1 + y0 * x1 - z0 * w1
+            if ew < 0.0:  # the shorter way round
+                ew, ex, ey, ez = -ew, -ex, -ey, -ez
+            half = math.sqrt(ex * ex + ey * ey + ez * ez)
+            if 2.0 * math.atan2(half, ew) > self.cfg.attitude_reset_angle:
+                self.quat = qm.copy()
+                self._att_samples = 1
+            else:
+                # q * (1, k e / 2): e ~ 2 (ex, ey, ez) is the error rotation vector; the
+                # first samples are averaged with equal weights (k = 1 / n)
+                self._att_samples += 1
+                k = max(dt / (tau + dt), 1.0 / self._att_samples)
+                dx, dy, dz = k * ex, k * ey, k * ez
+                w, x, y, z = (w0 - x0 * dx - y0 * dy - z0 * dz,
+                              x0 + w0 * dx + y0 * dz - z0 * dy,
+                              y0 - x0 * dz + w0 * dy + z0 * dx,
+                              z0 + x0 * dy - y0 * dx + w0 * dz)
+                n = 1.0 / math.sqrt(w * w + x * x + y * y + z * z)
+                self.quat = np.array((w * n, x * n, y * n, z * n))
+        self._omega_prev = self.omega.copy()
+        self.R = quat_to_matrix(self.quat)
 
     def _world_accel(self) -> np.ndarray:
         """World torso acceleration from the accepted specific force.
@@ -368,18 +485,63 @@ class EstimatorCore:
 
     def _leg_measurements(self, q12: np.ndarray, qd12: np.ndarray
                           ) -> tuple[np.ndarray, np.ndarray]:
-        """World relative foot positions R p_b (4, 3) and body velocities -R(Jqd+w x p_b)."""
-        rel = np.empty((NUM_LEGS, 3))
-        vel = np.empty((NUM_LEGS, 3))
+        """World relative foot positions R p_b (4, 3) and body velocities -R(Jqd+w x p_b).
+
+        The leg kinematics of ``LegKinematics.foot_in_body`` / ``jacobian`` (same lengths
+        and signs, checked against them by a unit test), written out in floats: on 3-vectors
+        numpy's per-call overhead was half of the whole update.
+        """
+        kin = self.kin
+        l1, l2 = kin.l1, kin.l2
+        wx, wy, wz = self.omega.tolist()
+        q, qd = q12.tolist(), qd12.tolist()
+        hips = self._hips
+        rel, vel = [], []
         for i in range(NUM_LEGS):
-            q3 = q12[3 * i:3 * i + 3]
-            p_b = np.asarray(self.kin.foot_in_body(i, q3), dtype=float)
-            jac = np.asarray(self.kin.jacobian(i, q3), dtype=float)
-            rel[i] = p_b
-            vel[i] = jac @ qd12[3 * i:3 * i + 3] + _cross(self.omega, p_b)
-        rel = rel @ self.R.T
-        vel = -(vel @ self.R.T)
-        return rel, vel
+            q0, q1, q2 = q[3 * i], q[3 * i + 1], q[3 * i + 2]
+            d0, d1, d2 = qd[3 * i], qd[3 * i + 1], qd[3 * i + 2]
+            b = self._side_l0[i]
+            s0, c0 = math.sin(q0), math.cos(q0)
+            s1, c1 = math.sin(q1), math.cos(q1)
+            s12, c12 = math.sin(q1 + q2), math.cos(q1 + q2)
+            a = -l1 * s1 - l2 * s12
+            c = -l1 * c1 - l2 * c12
+            hx, hy, hz = hips[i]
+            px, py, pz = hx + a, hy + c0 * b - s0 * c, hz + s0 * b + c0 * c
+            # J qd, J = [[0, c, -l2 c12], [-s0 b - c0 c, s0 a, -s0 l2 s12],
+            #            [c0 b - s0 c, -c0 a, c0 l2 s12]]
+            jx = c * d1 - l2 * c12 * d2
+            jy = (-s0 * b - c0 * c) * d0 + s0 * a * d1 - s0 * l2 * s12 * d2
+            jz = (c0 * b - s0 * c) * d0 - c0 * a * d1 + c0 * l2 * s12 * d2
+            rel.append((px, py, pz))
+            vel.append((jx + wy * pz - wz * py, jy + wz * px - wx * pz, jz + wx * py - wy * px))
+        rt = self.R.T
+        return np.array(rel) @ rt, -(np.array(vel) @ rt)
+
+    def _rolling_velocity(self, q12: np.ndarray, qd12: np.ndarray) -> np.ndarray:
+        """World velocity (4, 3) of each foot centre when its sphere rolls without slipping.
+
+        The shank turns at w = w_body + qd_roll x + (qd_pitch + qd_knee) R_x(q_roll) y (body
+        frame); the contact point r n below the centre (n: the ground plane's normal) is at
+        rest, so the centre moves at R w x r n.
+        """
+        gx, gy = self._plane_g_raw.tolist() if self._plane_valid else (0.0, 0.0)
+        k = self._foot_radius / math.sqrt(1.0 + gx * gx + gy * gy)
+        nx, ny, nz = -gx * k, -gy * k, k
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = self.R.tolist()
+        wbx, wby, wbz = self.omega.tolist()
+        q, qd = q12.tolist(), qd12.tolist()
+        out = []
+        for i in range(NUM_LEGS):
+            sp = qd[3 * i + 1] + qd[3 * i + 2]
+            bx = wbx + qd[3 * i]
+            by = wby + sp * math.cos(q[3 * i])
+            bz = wbz + sp * math.sin(q[3 * i])
+            wx = r00 * bx + r01 * by + r02 * bz
+            wy = r10 * bx + r11 * by + r12 * bz
+            wz = r20 * bx + r21 * by + r22 * bz
+            out.append((wy * nz - wz * ny, wz * nx - wx * nz, wx * ny - wy * nx))
+        return np.array(out)
 
     def _ground_at(self, xy: np.ndarray) -> float:
         """Height of the foot-centre plane (last fit, unfiltered) at world (x, y)."""
@@ -462,19 +624,23 @@ class EstimatorCore:
         return out
 
     def _initialise(self, rel: np.ndarray, stance: np.ndarray) -> None:
-        """Place torso and feet at the first multi-foot contact."""
+        """Place torso and feet at the first multi-foot contact, v from the IMU."""
         z = self._init_ground + self._foot_radius - float(rel[stance, 2].mean())
         p = np.array([self._init_xy[0], self._init_xy[1], z])
         self.x[:] = 0.0
         self.x[_P] = p
+        self.x[_V] = self._v_startup
         self.x[6:] = (p + rel).reshape(12)
         var = np.full(NUM_STATES, self.cfg.foot_position_meas_noise ** 2)
         var[_P] = self.cfg.initial_position_std ** 2
         var[_V] = self.cfg.initial_velocity_std ** 2
         self.P = np.diag(var)
-        self._v_ref = np.zeros(3)
+        self._v_ref = self.x[_V].copy()
         self.footholds[:] = self.x[6:].reshape(4, 3)
         self.foothold_valid[:] = stance
+        self._was_contact = stance.copy()
+        self._foot_prev = self.footholds.copy()
+        self._touchdown_open[:] = False
         self._plane_valid = False
         self._fit_plane(0.0)
         self.ready = True
@@ -503,6 +669,7 @@ class EstimatorCore:
         # --- IMU
         imu_ok = self._accept_imu(imu_quat_wxyz, gyro, accel, imu_stamp)
         imu_fault = False
+        self._update_attitude(dt, imu_ok)
         if imu_ok:
             self._imu_bad_time = 0.0
             acc_world = self._world_accel()
@@ -510,8 +677,6 @@ class EstimatorCore:
             accel_noise = cfg.accel_noise
         else:
             self._imu_bad_time += dt
-            self.quat = quat_integrate(self.quat, self.omega, dt)
-            self.R = quat_to_matrix(self.quat)
             if self._imu_bad_time <= cfg.imu_max_hold_time:
                 acc_world = self._acc_world_good
                 accel_noise = cfg.accel_noise
@@ -548,6 +713,11 @@ class EstimatorCore:
 
         # --- start-up
         if not self.ready:
+            tau_v = cfg.startup_velocity_time_constant
+            if imu_ok and tau_v > 0.0:
+                if self._startup_imu_seen:
+                    self._v_startup = (self._v_startup + acc_world * dt) * (tau_v / (tau_v + dt))
+                self._startup_imu_seen = True
             if imu_ok and joint_ok and int(in_contact.sum()) >= cfg.min_stance_feet_ready:
                 rel, _ = self._leg_measurements(q12, qd12)
                 self._initialise(rel, in_contact)
@@ -575,9 +745,15 @@ class EstimatorCore:
         contact_fault = np.zeros(NUM_LEGS, dtype=bool)
         foot_vel = np.zeros((NUM_LEGS, 3))
         stance = in_contact.copy()
+        v_roll = None
         if joint_ok:
-            rel, vel = self._leg_measurements(q12, qd12)
-            foot_vel = x[_V] - vel  # kinematic world foot velocity, with the predicted v
+            rel, vel_c = self._leg_measurements(q12, qd12)
+            foot_vel = x[_V] - vel_c  # kinematic world foot velocity, with the predicted v
+            vel = vel_c
+            if cfg.foot_rolling and self._foot_radius > 0.0:
+                # the foot sphere rolls on the ground: its centre moves at w_shank x r n
+                v_roll = self._rolling_velocity(q12, qd12)
+                vel = vel_c + v_roll
             # --- slip gate (feet past their touch-down ramp)
             if cfg.slip_detection:
                 slipping_now = self._detect_slip(vel, stance & (ramp >= 1.0))
@@ -592,12 +768,39 @@ class EstimatorCore:
             self.slipping &= in_contact
             stance = stance & ~self.slipping
 
-        # --- foot process noise (after the slip decision, so a slipping foot floats free)
+        # --- IMU against the legs: the stance legs' (trust-weighted) mean velocity minus the
+        # predicted one, integrated with a leak. A foot sinking into a compliant ground or
+        # springing back makes the two disagree by at most the compression; a larger
+        # disagreement means the prediction missed something (an impact beyond the
+        # accelerometer's range, a bad sample): the acceleration noise is then raised to
+        # ``imu_fault_accel_noise`` for the tick, so the legs take the velocity over
+        tau_m = cfg.imu_leg_mismatch_time_constant
+        self._mismatch *= tau_m / (tau_m + dt) if tau_m > 0.0 else 0.0
+        mismatch = False
+        if joint_ok and stance.any() and dt > 0.0:
+            w = trust * stance
+            self._mismatch += ((w @ vel) / w.sum() - x[_V]) * dt
+            d2 = float(self._mismatch @ self._mismatch)
+            if d2 > cfg.imu_leg_mismatch_distance ** 2:
+                mismatch = True
+                qx = max(cfg.imu_fault_accel_noise ** 2 - accel_noise ** 2, 0.0)
+                pflat = P.reshape(-1)
+                pflat[self._flat_pp] += qx * dt ** 3 / 3.0
+                pflat[self._flat_vv] += qx * dt
+                pflat[self._flat_pv] += qx * dt ** 2 / 2.0
+
+        tau_b = cfg.ground_blend_time  # the blended-in ground step decays
+        self._ground_offset *= tau_b / (tau_b + dt) if tau_b > 0.0 else 0.0
+
+        # --- foot process model (after the slip decision, so a slipping foot floats free):
+        # a stance foot's centre moves as its sphere rolls
+        if v_roll is not None and dt > 0.0:
+            x[6:] += (v_roll * stance[:, None]).reshape(12) * dt
         inflate = 1.0 + (1.0 - trust) * cfg.low_trust_inflation
         if dt > 0.0:
-            q_foot = np.where(stance, cfg.foot_stance_process_noise ** 2 * inflate,
-                              cfg.foot_swing_process_noise ** 2) * dt
-            P.reshape(-1)[self._flat_ff] += np.repeat(q_foot, 3)
+            q_st = np.outer(inflate * dt, self._q_foot_stance)
+            q_foot = np.where(stance[:, None], q_st, cfg.foot_swing_process_noise ** 2 * dt)
+            P.reshape(-1)[self._flat_ff] += q_foot.reshape(12)
 
         # --- correct
         if joint_ok:
@@ -616,7 +819,7 @@ class EstimatorCore:
             z = np.concatenate((rel.reshape(12), vel.reshape(12), ground))[mask]
             r_var = np.concatenate((
                 self._r_pos,
-                np.repeat(cfg.foot_velocity_meas_noise ** 2 * inflate, 3),
+                np.outer(inflate, self._r_vel).reshape(12),
                 cfg.foot_height_meas_noise ** 2 * inflate,
             ))[mask]
             h = self._h_full[mask]
@@ -632,28 +835,50 @@ class EstimatorCore:
             new = stance & (ramp >= 1.0) & ~self._anchor_valid
             self._anchor[new] = x[6:].reshape(4, 3)[new]
             self._anchor_valid |= new
-            hold = stance & ~contact_fault & (trust >= cfg.foothold_trust_min)
-            if hold.any():
-                self.footholds[hold] = x[6:].reshape(4, 3)[hold]
+            # a foothold is where the foot touched down: midway between its last estimate
+            # before the contact and its first in contact (a hard landing sinks the foot
+            # into a compliant ground within a tick); it is taken for the plane once the
+            # contact is trusted, and kept for the rest of the stance, so the foot's
+            # compression under load and its rebound before lift-off do not move the ground
+            feet_now = x[6:].reshape(4, 3)
+            td = in_contact & ~self._was_contact
+            if td.any():
+                self._touchdown[td] = 0.5 * (self._foot_prev[td] + feet_now[td])
+                self._touchdown_open |= td
+            hold = (self._touchdown_open & stance & ~contact_fault
+                    & (trust >= cfg.foothold_trust_min))
+            new_foothold = bool(hold.any())
+            if new_foothold:
+                self.footholds[hold] = self._touchdown[hold]
                 self.foothold_valid |= hold
+                self._touchdown_open &= ~hold
+            self._touchdown_open &= in_contact
+            self._was_contact = in_contact.copy()
+            self._foot_prev = feet_now.copy()
+            # a new foothold moves the ground under the torso in a step (after a flight, by
+            # the drift of the torso estimate in the air): blend it in
+            before = self._surface_at(x[0:2]) if new_foothold and self._plane_valid else None
             self._fit_plane(dt)
-            foot_vel = x[_V] - vel
+            if before is not None:
+                self._ground_offset += before - self._surface_at(x[0:2])
+            foot_vel = x[_V] - vel_c
         self._anchor_valid &= in_contact
         alpha = dt / (cfg.slip_reference_time_constant + dt)
         self._v_ref += alpha * (x[_V] - self._v_ref)
 
         return self._output(t, True, stance, trust, foot_vel, not imu_ok, imu_fault,
-                            not joint_ok, contact_fault)
+                            not joint_ok, contact_fault, mismatch)
 
     def _output(self, t: float, ready: bool, stance: np.ndarray, trust: np.ndarray,
                 foot_vel: np.ndarray, imu_dropout: bool, imu_fault: bool, joint_fault: bool,
-                contact_fault: np.ndarray) -> EstimatorOutput:
+                contact_fault: np.ndarray, mismatch: bool = False) -> EstimatorOutput:
         """Assemble the output dataclass from the current state."""
         x = self.x
         if ready:
             pos = x[_P].copy()
             vel = x[_V].copy()
-            ground = self._surface_at(pos[:2]) if self._plane_valid else self._init_ground
+            ground = (self._surface_at(pos[:2]) + self._ground_offset if self._plane_valid
+                      else self._init_ground)
             pitch, roll = self._terrain_angles()
             pcov = self.P[0:3, 0:3].copy()
             vcov = self.P[3:6, 3:6].copy()
@@ -695,6 +920,7 @@ class EstimatorCore:
             imu_fault=imu_fault,
             joint_fault=joint_fault,
             faults=faults,
+            imu_leg_mismatch=mismatch,
         )
 
 
