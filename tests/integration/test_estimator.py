@@ -17,7 +17,7 @@ from harness import wait_for
 from ros_helpers import PdCommander
 from scalf_msgs.msg import FootContacts, TorsoState
 
-QOS = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+QOS = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)  # a slow probe loses nothing
 
 
 def _ns(msg) -> int:
@@ -82,9 +82,12 @@ def test_estimator_tracks_ground_truth_through_push_and_flight(graph, probe) -> 
     rms_v = float(np.sqrt(np.mean(np.sum(np.square(dv), axis=1))))
     max_dz = float(np.max(np.abs(dz)))
     max_ang = math.degrees(float(np.max(dang)))
+    t_dz, t_ang = (stamps[int(np.argmax(np.abs(x)))] * 1e-9 for x in (dz, dang))
     print(f"estimator vs ground truth: horizontal velocity RMS {rms_v:.4f} m/s, "
-          f"max height error {max_dz * 100:.2f} cm, max roll/pitch error {max_ang:.3f} deg, "
-          f"{len(airborne)} airborne ticks, {len(stamps)} ticks")
+          f"max height error {max_dz * 100:.2f} cm (t = {t_dz:.3f} s), max roll/pitch "
+          f"error {max_ang:.3f} deg (t = {t_ang:.3f} s), {len(airborne)} airborne ticks "
+          f"(first t = {_ns(airborne[0]) * 1e-9 if airborne else math.nan:.3f} s), "
+          f"{len(stamps)} ticks from t = {stamps[0] * 1e-9:.3f} s")
     assert rms_v <= 0.10
     assert max_dz <= 0.02
     assert max_ang <= 0.5
