@@ -50,8 +50,9 @@ from scalf_tools.bagio import Bag, BagError, open_bag
 
 FALL_HEIGHT = 0.45      # [m] torso below this: fallen (issue 8)
 FALL_ANGLE_DEG = 45.0   # [deg] |roll| or |pitch| beyond this: fallen
-FLIGHT_THRESHOLD = 30.0  # [N] all four normal forces below this: flight (= estimator's
-#                          trust_force_low)
+FLIGHT_THRESHOLD = 1.0  # [N] all four normal forces below this: flight. Sim contact forces
+#                         are exactly 0 in the air (tests/integration/test_flying_trot.py uses
+#                         the same 1 N); raise it for noisy force sensors.
 LEG_NAMES = ("RF", "LF", "RH", "LH")
 GAIT_NAMES = {0: "stand", 1: "trot", 2: "flying_trot", 3: "auto"}
 
@@ -558,12 +559,12 @@ def compute_metrics(run: RunData, flight_threshold: float = FLIGHT_THRESHOLD,
 
 
 # ---------------------------------------------------------------------------- plots
-def _fig(rows: int, title: str, height: float = 2.2):
+def _fig(rows: int, title: str, height: float = 2.2, sharex: bool = True):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(rows, 1, figsize=(10, 0.9 + height * rows), sharex=True,
+    fig, axes = plt.subplots(rows, 1, figsize=(10, 0.9 + height * rows), sharex=sharex,
                              squeeze=False)
     fig.suptitle(title)
     return fig, axes[:, 0]
@@ -617,27 +618,34 @@ def plot_speed(run: RunData, out: Path) -> tuple[str | None, str]:
 
 
 def plot_forces(run: RunData, out: Path, threshold: float) -> tuple[str | None, str]:
-    """Foot normal forces with the flight phases shaded (paper Fig. 11, middle)."""
+    """Foot normal forces with the flight phases shaded (paper Fig. 11): speed and gait on
+    top, the forces of the whole run, and a 2 s zoom on the middle flight phase."""
     if run.contacts_fz is None or len(run.contacts_fz) == 0:
         return None, "no /foot_contacts in the bag"
     t, fz = run.contacts_t, run.contacts_fz
     dt = _dt(t)
     fly = flight_mask(fz, threshold)
+    phases = intervals(fly)
     p = _pose(run)
-    fig, axes = _fig(2 if p is not None else 1, "Foot vertical forces; shaded: flight (all "
-                     f"four Fz < {threshold:g} N)", height=2.6)
-    ax = axes[-1]
+    rows = 1 + (p is not None) + bool(phases)
+    fig, axes = _fig(rows, f"Foot vertical forces; shaded: flight, all four Fz < {threshold:g} "
+                     f"N ({len(phases)} phases)", height=2.6, sharex=False)
+    if p is not None:
+        axes[1].sharex(axes[0])
     styles = {0: ("tab:red", "-"), 3: ("tab:orange", "--"), 1: ("tab:blue", "-"),
               2: ("tab:cyan", "--")}
-    for i in (1, 2, 0, 3):  # G1 = {LF, RH}, then G2 = {RF, LH}
-        color, ls = styles[i]
-        grp = "G1" if i in (1, 2) else "G2"
-        ax.plot(t, fz[:, i], color=color, ls=ls, lw=0.9, label=f"{LEG_NAMES[i]} ({grp})")
-    _shade(ax, t, fly, dt, label=f"flight ({len(intervals(fly))})")
-    ax.set_ylabel("Fz [N]")
-    ax.set_xlabel("sim time [s]")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="upper right", fontsize=8, ncol=5)
+
+    def forces(ax: Any, sel: slice) -> None:
+        for i in (1, 2, 0, 3):  # G1 = {LF, RH}, then G2 = {RF, LH}
+            color, ls = styles[i]
+            grp = "G1" if i in (1, 2) else "G2"
+            ax.plot(t[sel], fz[sel, i], color=color, ls=ls, lw=0.9,
+                    label=f"{LEG_NAMES[i]} ({grp})")
+        _shade(ax, t[sel], fly[sel], dt, label="flight")
+        ax.set_ylabel("Fz [N]")
+        ax.grid(alpha=0.3)
+
+    k = 0
     if p is not None:
         vel = p.velocity_yaw_frame()
         ax0 = axes[0]
@@ -656,6 +664,20 @@ def plot_forces(run: RunData, out: Path, threshold: float) -> tuple[str | None, 
         ax0.grid(alpha=0.3)
         ax0.legend(loc="upper left", fontsize=8)
         _shade(ax0, t, fly, dt)
+        k = 1
+    forces(axes[k], slice(None))
+    axes[k].legend(loc="upper right", fontsize=8, ncol=5)
+    if phases:
+        mid = t[phases[len(phases) // 2][0]]
+        t0 = max(t[0], mid - 1.0)
+        sel = (t >= t0) & (t <= t0 + 2.0)
+        ax = axes[k + 1]
+        forces(ax, slice(int(np.argmax(sel)), int(len(sel) - np.argmax(sel[::-1]))))
+        ax.set_title(f"zoom {t0:.2f} - {t0 + 2.0:.2f} s", fontsize=9)
+        ax.set_xlim(t0, t0 + 2.0)
+        for a in axes[:k + 1]:
+            a.axvspan(t0, t0 + 2.0, color="gray", alpha=0.08, lw=0)
+    axes[-1].set_xlabel("sim time [s]")
     return _save(fig, out / "foot_forces.png"), ""
 
 
@@ -745,7 +767,7 @@ def plot_estimator(run: RunData, out: Path) -> tuple[str | None, str]:
     if run.gt is None or run.est is None:
         return None, "needs /odom and /ground_truth/odom"
     g, e = run.gt, run.est
-    fig, axes = _fig(3, "Estimator (/odom, dashed) vs ground truth (/ground_truth/odom, solid)")
+    fig, axes = _fig(4, "Estimator (/odom, dashed) vs ground truth (/ground_truth/odom, solid)")
     colors = ("tab:red", "tab:green", "tab:blue")
     for i, a in enumerate("xyz"):
         axes[0].plot(g.t, g.pos[:, i], color=colors[i], lw=1.0, label=a)
@@ -756,7 +778,12 @@ def plot_estimator(run: RunData, out: Path) -> tuple[str | None, str]:
     for i, a in enumerate(("roll", "pitch", "yaw")):
         axes[2].plot(g.t, grpy[:, i], color=colors[i], lw=1.0, label=a)
         axes[2].plot(e.t, erpy[:, i], color=colors[i], lw=1.0, ls="--")
-    for ax, lab in zip(axes, ("position [m]", "velocity base_link [m/s]", "attitude [deg]")):
+    common, ie, ig = np.intersect1d(e.stamp, g.stamp, return_indices=True)
+    for i, a in enumerate("xyz"):
+        axes[3].plot(common * 1e-9, 100 * (e.pos[ie, i] - g.pos[ig, i]), color=colors[i],
+                     lw=0.9, label=f"{a} error")
+    for ax, lab in zip(axes, ("position [m]", "velocity base_link [m/s]", "attitude [deg]",
+                              "position error [cm]")):
         ax.set_ylabel(lab)
         ax.grid(alpha=0.3)
         ax.legend(loc="upper right", fontsize=8, ncol=3)
