@@ -36,6 +36,10 @@ if [ -f "$_scalf_root/ros2_ws/install/local_setup.bash" ]; then
   source "$_scalf_root/ros2_ws/install/local_setup.bash"
 fi
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+# Single-threaded BLAS: the cores multiply tiny matrices, where OpenBLAS threads only cost CPU
+# on 2 cores, and a threaded reduction order makes lockstep runs differ in the last bits.
+export OPENBLAS_NUM_THREADS="${OPENBLAS_NUM_THREADS:-1}"
+export OMP_NUM_THREADS="${OMP_NUM_THREADS:-1}"
 export SCALF_ROOT="$_scalf_root"
 # The real ros2cli where it exists, else our fallback (ros2 run through the ament index).
 if ! command -v ros2 >/dev/null 2>&1; then

@@ -11,7 +11,7 @@ from scipy.spatial.transform import Rotation
 from harness import wait_for
 from scalf_msgs.msg import GaitRequest
 
-QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+QOS = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)  # a slow probe loses nothing
 NODES = (("scalf_sim", "sim"), ("scalf_estimator", "estimator"), ("scalf_vmc", "vmc"),
          ("scalf_gait_fsm", "gait_fsm"), ("scalf_planner", "planner"))
 

@@ -20,7 +20,7 @@ from scalf_description.kinematics import LegKinematics
 from scalf_description.params import load_robot_params
 from scalf_msgs.msg import FootContacts, ForceDistribution, LegTargets
 
-QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+QOS = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)  # a slow probe loses nothing
 ROBOT = load_robot_params()
 KIN = LegKinematics(ROBOT)
 
@@ -125,10 +125,16 @@ def test_in_process_harness_matches_ros(graph, probe) -> None:
     from scalf_tools.inprocess import InProcessHarness
 
     probe.subscribe("/ground_truth/odom", Odometry, QOS)
-    _start_graph(graph)
+    # The sim re-sends tick 0 until the first command: let the probe see it before the
+    # controllers start, so it records the run from its first tick.
+    graph.start("scalf_sim", "sim", params={"spawn": "crouch", "command_timeout": 2.0})
+    wait_for(lambda: probe.count("/ground_truth/odom") > 0, 30.0, "tick 0 at the probe")
+    graph.start("scalf_estimator", "estimator")
+    graph.start("scalf_vmc", "vmc")
     _push_at(probe, 1.5, 800.0)
     wait_for(lambda: _clock(probe) >= 3.0, 120.0, "3 s of sim time")
     gt = {_ns(m): m for m in probe.snapshot("/ground_truth/odom")}
+    print(f"ground truth received: {len(gt)} ticks, {min(gt) * 1e-9:.3f}-{max(gt) * 1e-9:.3f} s")
     h = InProcessHarness(spawn="crouch")
     h.push(1.5, [0.0, 800.0, 0.0], 0.2)
     ros, local = [], []

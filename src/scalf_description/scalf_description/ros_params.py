@@ -10,7 +10,9 @@
 
 from __future__ import annotations
 
+import signal
 import sys
+import threading
 from pathlib import Path
 from dataclasses import dataclass
 from typing import Any, Callable
@@ -24,8 +26,12 @@ from rclpy.exceptions import (
 )
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 from scalf_description.params import RobotParams, default_robot_yaml, load_robot_params
+
+
+STOP = threading.Event()  # set by SIGINT / SIGTERM in nodes started through run_node
 
 
 class ConfigError(Exception):
@@ -90,9 +96,15 @@ def load_robot(path: str) -> RobotParams:
 
 def run_node(make_node: Callable[[], Node], spin: Callable[[Node], None] | None = None,
              args: list[str] | None = None) -> None:
-    """Jazzy main(): init, spin in try, clean shutdown; config errors exit 2 in one line."""
+    """Jazzy main(): init, spin in try, clean shutdown; config errors exit 2 in one line.
+
+    SIGINT and SIGTERM set `STOP`; `spin` must return when it is set (spin_events does)."""
     try:
-        rclpy.init(args=args)
+        # Our own SIGINT/SIGTERM handling: the signal only sets STOP, and spin_events returns
+        # between callbacks, so no callback is cut by a KeyboardInterrupt at shutdown.
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, lambda *_: STOP.set())
     except Exception as exc:  # noqa: BLE001 - rcl reports bad --params-file etc. here
         print(f"[FATAL] could not start: {exc}".splitlines()[0], file=sys.stderr)
         sys.exit(2)
@@ -134,7 +146,7 @@ def spin_events(node: Node) -> None:
         # spin_once() pays Python overhead per event: spin_until_future_complete on a future
         # that never completes dispatches events natively and returns every 0.1 s (or
         # raises ExternalShutdownException on shutdown, which run_node handles).
-        while node.context.ok():
+        while node.context.ok() and not STOP.is_set():
             try:
                 executor.spin_until_future_complete(never, timeout_sec=0.1)
             except Exception as exc:  # noqa: BLE001 - a callback racing the SIGINT shutdown

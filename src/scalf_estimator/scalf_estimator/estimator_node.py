@@ -139,7 +139,11 @@ class EstimatorNode(Node):
         ts.height_above_ground = float(out.height_above_ground)
         ts.terrain_pitch = float(out.terrain_pitch)
         vb = out.velocity_body
+        ts.position = [float(v) for v in out.position]
+        q = out.quat_wxyz
+        ts.orientation = [float(q[1]), float(q[2]), float(q[3]), float(q[0])]
         ts.velocity_body.x, ts.velocity_body.y, ts.velocity_body.z = (float(v) for v in vb)
+        ts.angular_velocity = [float(v) for v in out.angular_velocity_body]
         ts.faults = int(out.faults)
         self.pub_ts.publish(ts)
         if not out.ready:

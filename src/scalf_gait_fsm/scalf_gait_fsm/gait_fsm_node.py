@@ -1,6 +1,7 @@
 """Gait state machine node: a thin adapter around `scalf_gait_fsm.gait_core.GaitFsm`.
 
-For every sim tick k for which /odom and /foot_contacts have arrived it steps the FSM and
+For every sim tick k for which /torso_state (the estimate; ready) and /foot_contacts have
+arrived it steps the FSM and
 publishes /gait_state stamped t_k. It is off the lockstep critical path: the VMC uses this
 message at tick k+1. /gait_request and /cmd_vel are taken as the newest received; invalid
 values are rejected with one warning per kind (the FSM keeps the last valid command).
@@ -11,7 +12,6 @@ from __future__ import annotations
 import math
 
 from geometry_msgs.msg import Twist
-from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
@@ -29,12 +29,15 @@ _REQUESTS = {GaitRequest.STAND: Req.STAND, GaitRequest.TROT: Req.TROT,
              GaitRequest.FLYING_TROT: Req.FLYING_TROT, GaitRequest.AUTO: Req.AUTO}
 
 
-def odom_state(odom: Odometry, terrain: float | None = None, feet_body=None) -> OdomState:
-    """OdomState of the cores from a nav_msgs/Odometry (twist in base_link)."""
-    p, o = odom.pose.pose.position, odom.pose.pose.orientation
-    v, w = odom.twist.twist.linear, odom.twist.twist.angular
-    return OdomState(position=(p.x, p.y, p.z), orientation=(o.w, o.x, o.y, o.z),
-                     lin_vel=(v.x, v.y, v.z), ang_vel=(w.x, w.y, w.z),
+def odom_state(ts: TorsoState, terrain: float | None = None, feet_body=None) -> OdomState:
+    """OdomState of the cores from the estimator's /torso_state (= /odom, twist in
+    base_link)."""
+    p, o = ts.position, ts.orientation
+    v, w = ts.velocity_body, ts.angular_velocity
+    return OdomState(position=(float(p[0]), float(p[1]), float(p[2])),
+                     orientation=(float(o[3]), float(o[0]), float(o[1]), float(o[2])),
+                     lin_vel=(v.x, v.y, v.z),
+                     ang_vel=(float(w[0]), float(w[1]), float(w[2])),
                      terrain_inclination=terrain, feet_body=feet_body)
 
 
@@ -70,7 +73,7 @@ class GaitFsmNode(Node):
             raise ConfigError(f"gait FSM configuration: {exc}") from None
         self.request: Req | None = None
         self.cmd: tuple[float, float, float] | None = None
-        self.odom: dict[int, Odometry] = {}
+        self.odom: dict[int, TorsoState] = {}
         self.fc: dict[int, FootContacts] = {}
         self.terrain: float | None = None
         self.last_ns = -1
@@ -79,10 +82,9 @@ class GaitFsmNode(Node):
         self.pub = self.create_publisher(GaitState, "/gait_state", RELIABLE)
         self.create_subscription(GaitRequest, "/gait_request", self._on_request, RELIABLE)
         self.create_subscription(Twist, "/cmd_vel", self._on_cmd, RELIABLE)
-        self.create_subscription(Odometry, "/odom", lambda m: self._on(self.odom, m), RELIABLE)
+        self.create_subscription(TorsoState, "/torso_state", self._on_torso, RELIABLE)
         self.create_subscription(FootContacts, "/foot_contacts",
                                  lambda m: self._on(self.fc, m), RELIABLE)
-        self.create_subscription(TorsoState, "/torso_state", self._on_torso, RELIABLE)
         self.warned: set[str] = set()
 
     def _warn_once(self, key: str, text: str) -> None:
@@ -107,6 +109,8 @@ class GaitFsmNode(Node):
 
     def _on_torso(self, msg: TorsoState) -> None:
         self.terrain = abs(msg.terrain_pitch) if math.isfinite(msg.terrain_pitch) else None
+        if msg.ready:
+            self._on(self.odom, msg)
 
     def _on(self, buf: dict, msg) -> None:
         ns = stamp_to_ns(msg.header.stamp)

@@ -1,6 +1,6 @@
 """Torso / leg trajectory planner node: a thin adapter around `PlannerCore` (eq. 2-6).
 
-For every tick k with /gait_state, /odom and /joint_states of that tick it publishes
+For every tick k with /gait_state, /torso_state and /joint_states of that tick it publishes
 /leg_targets stamped t_k (swing foot targets in the leg frames, torso targets). The VMC uses
 them at tick k+1.
 """
@@ -10,7 +10,6 @@ from __future__ import annotations
 from types import SimpleNamespace
 
 import numpy as np
-from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -21,7 +20,7 @@ from scalf_description.ros_params import (
     ConfigError, declare_all, declare_dataclass, load_robot, robot_params_param, run_node,
     share_file, spin_events, stamp_to_ns)
 from scalf_gait_fsm.gait_fsm_node import odom_state
-from scalf_msgs.msg import GaitState, LegTargets
+from scalf_msgs.msg import GaitState, LegTargets, TorsoState
 from scalf_planner.planner_core import PlannerConfig, PlannerCore
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -73,7 +72,7 @@ class PlannerNode(Node):
         self.idx: np.ndarray | None = None
         self.names: list[str] = []
         self.gait: dict[int, GaitState] = {}
-        self.odom: dict[int, Odometry] = {}
+        self.odom: dict[int, TorsoState] = {}
         self.js: dict[int, JointState] = {}
         self.last_ns = -1
         self.msg = LegTargets()
@@ -81,7 +80,8 @@ class PlannerNode(Node):
         self.pub = self.create_publisher(LegTargets, "/leg_targets", RELIABLE)
         self.create_subscription(GaitState, "/gait_state", lambda m: self._on(self.gait, m),
                                  RELIABLE)
-        self.create_subscription(Odometry, "/odom", lambda m: self._on(self.odom, m), RELIABLE)
+        self.create_subscription(TorsoState, "/torso_state", lambda m: self._on(self.odom, m),
+                                 RELIABLE)
         self.create_subscription(JointState, "/joint_states", lambda m: self._on(self.js, m),
                                  RELIABLE)
 

@@ -70,7 +70,9 @@ PARAMS = [
     P("stop_after", 0.0, "stop stepping at this sim time, 0 = never [s]", 0.0, 1.0e6),
 ]
 
-RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+# Depth 100: a slow reader (a test probe, the recorder) keeps up to 0.2 s of backlog without
+# losing samples; lockstep itself has only one tick in flight.
+RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 
 
 class SimNode(Node):

@@ -16,7 +16,7 @@ from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from scalf_description.ros_params import P, declare_all, run_node
+from scalf_description.ros_params import P, declare_all, run_node, spin_events
 from scalf_msgs.msg import GaitRequest, GaitState
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -93,9 +93,8 @@ class DemoOperator(Node):
 
 
 def _spin(node: DemoOperator) -> None:
-    import rclpy
     try:
-        rclpy.spin(node)
+        spin_events(node)
     except SystemExit as exc:
         sys.exit(exc.code)
 

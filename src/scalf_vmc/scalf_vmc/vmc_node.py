@@ -1,8 +1,9 @@
 """VMC node: a thin adapter around `VmcCore` (stance QP + swing springs, paper §2.3).
 
-Per sim tick k it waits for /joint_states and /torso_state of that tick (and /odom once the
-estimator is ready), computes the torques and publishes /joint_commands with the same stamp
-(the sim's lockstep waits for it), /torso_wrench (eq. 10, base_link) and /force_distribution.
+Per sim tick k it waits for /joint_states and /torso_state of that tick (the estimate, the
+same numbers as /odom in a form that is cheaper to deserialize), computes the torques and
+publishes /joint_commands with the same stamp (the sim's lockstep waits for it),
+/torso_wrench (eq. 10, base_link) and /force_distribution.
 
 Gait inputs come from the previous tick: /gait_state (stance mask, gain ramps) and
 /leg_targets (swing foot targets, torso targets). With no gait FSM or planner running the VMC
@@ -21,7 +22,6 @@ import time
 
 import numpy as np
 from geometry_msgs.msg import WrenchStamped
-from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -75,7 +75,6 @@ class VmcNode(Node):
         self.names: list[str] = []
         self.js: dict[int, JointState] = {}
         self.ts: dict[int, TorsoState] = {}
-        self.odom: dict[int, Odometry] = {}
         self.gait: GaitState | None = None
         self.targets: LegTargetsMsg | None = None
         self.seen_gait = self.seen_targets = False
@@ -97,7 +96,6 @@ class VmcNode(Node):
                                  lambda m: self._on(self.js, m), RELIABLE)
         self.create_subscription(TorsoState, "/torso_state",
                                  lambda m: self._on(self.ts, m), RELIABLE)
-        self.create_subscription(Odometry, "/odom", lambda m: self._on(self.odom, m), RELIABLE)
         self.create_subscription(GaitState, "/gait_state", self._on_gait, RELIABLE)
         self.create_subscription(LegTargetsMsg, "/leg_targets", self._on_targets, RELIABLE)
         self.create_timer(0.02, self._on_wait_timer)
@@ -121,7 +119,7 @@ class VmcNode(Node):
     def _ready_tick(self) -> int | None:
         """The newest tick whose sensor-side inputs are complete, or None."""
         for ns in sorted(self.js):
-            if ns in self.ts and (ns in self.odom or not self.ts[ns].ready):
+            if ns in self.ts:
                 return ns
         return None
 
@@ -215,8 +213,7 @@ class VmcNode(Node):
 
     def _compute(self, ns: int) -> None:
         js, ts = self.js.pop(ns), self.ts.pop(ns)
-        odom = self.odom.pop(ns, None)
-        for buf in (self.js, self.ts, self.odom):
+        for buf in (self.js, self.ts):
             for k in [k for k in buf if k < ns]:
                 del buf[k]
         dt = (ns - self.last_ns) * 1e-9 if self.last_ns >= 0 else 1.0 / self.p["control_rate"]
@@ -226,14 +223,13 @@ class VmcNode(Node):
             return
         q, qd = arrays
         report = None
-        if odom is None or not ts.ready:
+        if not ts.ready:
             tau = self.supervisor.hold(q, qd)
         else:
-            p, o = odom.pose.pose.position, odom.pose.pose.orientation
-            v, w = odom.twist.twist.linear, odom.twist.twist.angular
+            o, v = ts.orientation, ts.velocity_body
             state = torso_state_from_estimate(
-                np.array([p.x, p.y, p.z]), np.array([o.w, o.x, o.y, o.z]),
-                np.array([v.x, v.y, v.z]), np.array([w.x, w.y, w.z]),
+                np.array(ts.position, dtype=float), np.array([o[3], o[0], o[1], o[2]]),
+                np.array([v.x, v.y, v.z]), np.array(ts.angular_velocity, dtype=float),
                 ts.height_above_ground)
             stance, legs, torso = self._gait_view(ns)
             ramps = None
