@@ -1,0 +1,120 @@
+#!/usr/bin/env bash
+# Start the whole graph (sim, estimator, vmc, gait_fsm, planner) with the per-node scripts,
+# in realtime mode unless --lockstep, and optionally record it. Drive it with
+# `ros2 run scalf_tools teleop_keyboard` from another terminal (same ROS_DOMAIN_ID).
+#   scripts/bringup.sh [--lockstep] [--record DIR] [--world NAME] [--rate HZ] [--viewer]
+#                      [--logs DIR] [--domain ID]
+#   --lockstep     the sim waits for every tick's command (reproducible, slower than real
+#                  time on a loaded machine); default: realtime (wall-clock pacing)
+#   --record DIR   record every topic to the MCAP bag DIR (must not exist; scripts/record.sh)
+#   --world NAME   flat | slope | rough | pendulum | block (default flat)
+#   --rate HZ      control rate of the sim and the controllers (default 500)
+#   --viewer       MuJoCo passive viewer (needs a display)
+#   --logs DIR     node logs (default out/bringup)
+#   --domain ID    ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID, else 0)
+# Ctrl-C (SIGINT), SIGTERM or SIGHUP stops every child: SIGINT to each, SIGTERM after 4 s,
+# SIGKILL after 5 s; the recorder finalizes the bag. Exit status 0 after a clean stop, 1 when
+# a node died on its own or had to be killed, 2 for bad options.
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+S="$ROOT/scripts"
+usage() { sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit "${1:-0}"; }
+need() { [ $# -ge 2 ] && [ -n "$2" ] || { echo "bringup.sh: $1 needs a value" >&2; exit 2; }; }
+
+mode=realtime record="" world="" rate="" viewer=0 logs="$ROOT/out/bringup"
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --lockstep) mode=lockstep; shift ;;
+    --realtime) mode=realtime; shift ;;
+    --record) need "$@"; record="$2"; shift 2 ;;
+    --world) need "$@"; world="$2"; shift 2 ;;
+    --rate) need "$@"; rate="$2"; shift 2 ;;
+    --viewer) viewer=1; shift ;;
+    --logs) need "$@"; logs="$2"; shift 2 ;;
+    --domain) need "$@"; export ROS_DOMAIN_ID="$2"; shift 2 ;;
+    -h|--help) usage 0 ;;
+    *) echo "bringup.sh: unknown option '$1'" >&2; usage 2 >&2 ;;
+  esac
+done
+export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-0}"
+if [ -n "$record" ] && [ -e "$record" ]; then
+  echo "bringup.sh: --record $record already exists" >&2
+  exit 2
+fi
+
+# shellcheck disable=SC1091
+source "$S/env.sh"
+SCALF_TAG="[bringup]"
+# shellcheck disable=SC1091
+source "$S/lib/procs.sh"
+if ! ros2 pkg prefix scalf_sim >/dev/null 2>&1; then
+  echo "bringup.sh: the workspace is not built; run scripts/setup.sh first" >&2
+  exit 2
+fi
+mkdir -p "$logs"
+
+stop_signal=""
+trap 'stop_signal=${stop_signal:-INT}' INT
+trap 'stop_signal=${stop_signal:-TERM}' TERM
+trap 'stop_signal=${stop_signal:-HUP}' HUP
+trap 'scalf_stop_all 4 || true' EXIT
+
+sim_args=("--$mode") ctl_rate=() vmc_args=()
+[ -z "$world" ] || sim_args+=(--world "$world")
+[ "$viewer" = 0 ] || sim_args+=(--viewer)
+[ -z "$rate" ] || { sim_args+=(--rate "$rate"); ctl_rate=(--rate "$rate"); }
+[ "$mode" = lockstep ] || vmc_args+=(--realtime)
+
+echo "[bringup] ROS_DOMAIN_ID=$ROS_DOMAIN_ID, $mode, world ${world:-flat}," \
+     "control ${rate:-500} Hz; logs in $logs"
+if [ -n "$record" ]; then
+  scalf_spawn record "$logs/record.log" "$S/record.sh" "$record"
+  # The recorder polls the graph for topics: let it start before the sim publishes.
+  for _ in $(seq 200); do
+    grep -q "recording to" "$logs/record.log" 2>/dev/null && break
+    [ -z "$(scalf_dead_children)" ] || break
+    [ -z "$stop_signal" ] || break
+    sleep 0.1 || true
+  done
+  echo "[bringup] recording to $record"
+fi
+scalf_spawn sim "$logs/sim.log" "$S/sim.sh" "${sim_args[@]}"
+scalf_spawn estimator "$logs/estimator.log" "$S/estimator.sh" "${ctl_rate[@]}"
+scalf_spawn vmc "$logs/vmc.log" "$S/vmc.sh" "${vmc_args[@]}" "${ctl_rate[@]}"
+scalf_spawn gait_fsm "$logs/gait_fsm.log" "$S/gait_fsm.sh" "${ctl_rate[@]}"
+scalf_spawn planner "$logs/planner.log" "$S/planner.sh"
+
+status=0 running=0
+while [ -z "$stop_signal" ]; do
+  dead="$(scalf_dead_children)"
+  if [ -n "$dead" ]; then
+    for name in $dead; do
+      echo "[bringup] $name exited on its own; the end of $logs/$name.log:" >&2
+      tail -n 15 "$logs/$name.log" >&2 || true
+    done
+    status=1
+    break
+  fi
+  if [ "$running" = 0 ] && grep -q "first command received" "$logs/sim.log" 2>/dev/null; then
+    running=1
+    echo "[bringup] running: the sim is stepping. Drive it from another terminal:"
+    echo "[bringup]   source scripts/env.sh; ROS_DOMAIN_ID=$ROS_DOMAIN_ID ros2 run" \
+         "scalf_tools teleop_keyboard"
+    echo "[bringup] stop with Ctrl-C"
+  fi
+  sleep 0.2 || true  # a Ctrl-C kills the sleep too: not an error
+done
+[ -z "$stop_signal" ] || echo "[bringup] SIG$stop_signal: stopping every node"
+t0=$(date +%s.%N)
+scalf_stop_all 4 || status=1
+t1=$(date +%s.%N)
+echo "[bringup] all nodes stopped in $(awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.1f", b - a }') s"
+if [ -n "$record" ]; then
+  if grep -q "^\[record\] closed" "$logs/record.log"; then
+    grep "^\[record\] closed" "$logs/record.log"
+  else
+    echo "[bringup] the recorder did not report a closed bag; see $logs/record.log" >&2
+    status=1
+  fi
+fi
+exit "$status"
