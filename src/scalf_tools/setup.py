@@ -27,6 +27,7 @@ setup(
             "record = scalf_tools.record_node:main",
             "replay = scalf_tools.replay_node:main",
             "analyze = scalf_tools.analyze:main",
+            "teleop_keyboard = scalf_tools.teleop_keyboard_node:main",
         ],
     },
 )
