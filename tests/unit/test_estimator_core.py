@@ -239,6 +239,30 @@ def test_flight_follows_ballistic_truth() -> None:
     assert abs(np.dot(outs[-1].quat_wxyz, [q_true[3], *q_true[:3]])) > 1 - 1e-6
 
 
+def test_lost_samples_in_flight_are_integrated_over_their_real_length() -> None:
+    """60 ms of samples lost in a flight (a loaded machine dropping messages): the next
+    update's dt spans the gap and the ballistic prediction over it stays right."""
+    v0 = np.array([1.5, 0.1, 0.6])
+    truths, contacts = _stance_then_flight(150, 125, v0)
+    syn = Synth(seed=26)
+    est = core()
+    gap = range(200, 230)
+    t_last, outs = None, {}
+    for k, (tr, c) in enumerate(zip(truths, contacts)):
+        meas = syn.sense(tr)
+        if k in gap:
+            continue
+        t = k * DT
+        outs[k] = est.update(t, DT if t_last is None else t - t_last, contact_flags4=c,
+                             **meas)
+        t_last = t
+    k_to = 149
+    pos_err_to = outs[k_to].position - truths[k_to].p
+    after = outs[gap.stop]
+    assert np.linalg.norm(after.velocity_world - truths[gap.stop].v) < 0.03
+    assert np.linalg.norm(after.position - truths[gap.stop].p - pos_err_to) < 0.01
+
+
 def test_imu_lever_arm_is_compensated() -> None:
     """IMU 0.4 m ahead of B, torso spinning at 3 rad/s in flight: the centripetal
     acceleration at the IMU (3.6 m/s^2) is removed when imu_position_body is set."""

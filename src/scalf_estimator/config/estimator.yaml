@@ -62,4 +62,4 @@
     terrain_prior_weight: 0.001      # ridge pull of the fitted slope to the filtered one [m^2]
     terrain_roll_prior_ratio: 10.0   # ridge across / along heading (2 feet: pitch line) [-]
     # ---- timing
-    dt_max: 0.02                     # longer steps are clamped to this [s]
+    dt_max: 0.2                      # longer steps (a clock jump) are clamped to this [s]

@@ -67,7 +67,9 @@ p torso position (base_link origin B), v torso linear velocity, f_i foot i posit
   replaced by the last good world acceleration and by the last good angular velocity
   integrated into the orientation, for at most ``imu_max_hold_time``; after that
   ``imu_fault`` is set and the prediction uses zero world acceleration with a large
-  acceleration noise, so the legs carry the velocity.
+  acceleration noise, so the legs carry the velocity. A step longer than
+  ``imu_max_hold_time`` (samples lost on the way) gets that large noise too; steps are
+  integrated over their real length up to ``dt_max`` (longer: a clock jump).
 * Start-up: the filter is not ``ready`` until a valid IMU sample and valid joints arrive
   together with >= ``min_stance_feet_ready`` (default 2) stance feet. It then initialises
   the torso at the reset (x, y), with z such that the stance feet touch flat ground at the
@@ -109,6 +111,9 @@ FAULT_CONTACT = 2
 FAULT_SLIP = 4
 
 _P, _V = slice(0, 3), slice(3, 6)
+# A touch-down point is interpolated between the last two foot estimates only if they are
+# at most this far apart in time [s] (one tick at >= 200 Hz); else the newer one is taken.
+_TOUCHDOWN_MIDPOINT_MAX_DT = 0.005
 
 
 @dataclass
@@ -157,7 +162,7 @@ class EstimatorConfig:
     terrain_time_constant: float = 0.1
     terrain_prior_weight: float = 0.001
     terrain_roll_prior_ratio: float = 10.0
-    dt_max: float = 0.02
+    dt_max: float = 0.2
 
     def __post_init__(self) -> None:
         """Store the 3-vectors as tuples of floats (a params file gives lists)."""
@@ -684,6 +689,9 @@ class EstimatorCore:
                 imu_fault = True
                 acc_world = np.zeros(3)
                 accel_noise = cfg.imu_fault_accel_noise
+        if dt > cfg.imu_max_hold_time:
+            # samples were lost: one sample held over the gap says little about it
+            accel_noise = max(accel_noise, cfg.imu_fault_accel_noise)
 
         # --- joints
         try:
@@ -843,7 +851,10 @@ class EstimatorCore:
             feet_now = x[6:].reshape(4, 3)
             td = in_contact & ~self._was_contact
             if td.any():
-                self._touchdown[td] = 0.5 * (self._foot_prev[td] + feet_now[td])
+                if dt <= _TOUCHDOWN_MIDPOINT_MAX_DT:
+                    self._touchdown[td] = 0.5 * (self._foot_prev[td] + feet_now[td])
+                else:  # samples were lost: the last estimate is too old to interpolate
+                    self._touchdown[td] = feet_now[td]
                 self._touchdown_open |= td
             hold = (self._touchdown_open & stance & ~contact_fault
                     & (trust >= cfg.foothold_trust_min))

@@ -26,7 +26,10 @@ from scalf_description.ros_params import (
 from scalf_estimator.estimator_core import EstimatorConfig, EstimatorCore, contact_trust
 from scalf_msgs.msg import FootContacts, GaitState, TorsoState
 
-RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+# Deep queues (the sim's are 100 too): off the lockstep path, or on a loaded machine, the
+# node may fall behind by many ticks; it must still see every IMU sample, since in a
+# flight nothing else tells where the torso goes.
+RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 NODE_PARAMS = [
     robot_params_param(),
     P("odom_frame", "odom", "world frame id (REP-105)", read_only=True),
