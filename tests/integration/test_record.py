@@ -69,8 +69,8 @@ class GatedCommander(PdCommander):
     (/torso_state, and /odom once the filter is ready), so the estimator is in the lockstep
     loop, sees every tick and publishes before the sim moves on; and only while the recorder
     (/record/progress) is at most LAG_TICKS behind. A passive subscriber starved by the OS
-    for longer than the publishers' history (depth 10) loses messages (docs/recording.md);
-    the gate keeps this test about the recorder, not about the machine's load."""
+    for longer than the publishers' history (10 to 100 messages) loses messages
+    (docs/recording.md); the gate keeps this test about the recorder, not the machine."""
 
     LAG_TICKS = 5
 
@@ -265,6 +265,14 @@ def test_rosbags_reads_every_type_with_definitions_and_qos(run: RecordedRun) -> 
             if conn.msgtype == "scalf_msgs/msg/FootContacts":
                 assert len(msg.force) == 4 and len(msg.contact) == 4
         qos = {c.topic: c.ext.offered_qos_profiles for c in reader.connections}
+        total = sum(c.msgcount for c in reader.connections)
+    from mcap.reader import make_reader  # the reference MCAP library (what Foxglove uses)
+
+    with open(next(run.bag.glob("*.mcap")), "rb") as fh:
+        summary = make_reader(fh).get_summary()
+    assert summary.statistics.message_count == total
+    assert {s.encoding for s in summary.schemas.values()} == {"ros2msg"}
+    assert {c.message_encoding for c in summary.channels.values()} == {"cdr"}
     assert counts["scalf_msgs/msg/FootContacts"] > TICKS
     assert counts["scalf_msgs/msg/TorsoState"] > TICKS
     for t in ("sensor_msgs/msg/JointState", "sensor_msgs/msg/Imu", "nav_msgs/msg/Odometry",
@@ -273,6 +281,39 @@ def test_rosbags_reads_every_type_with_definitions_and_qos(run: RecordedRun) -> 
     assert qos["/joint_states"][0].reliability.name == "RELIABLE"
     assert qos["/rosout"][0].durability.name == "TRANSIENT_LOCAL"
     assert all(len(q) >= 1 for t, q in qos.items()), "every topic has its publishers' QoS"
+
+
+def test_replay_offset_duration_loop_rate_and_generated_clock(run: RecordedRun, graph,
+                                                               probe) -> None:
+    """A 0.2 s window from 1.0 s, looped, at rate 0.5, with a generated /clock: each pass
+    holds exactly that window's ticks, never plays faster than the recorded timing / rate,
+    and /clock carries the bag time of the messages; SIGINT ends the loop cleanly."""
+    got, subs = _raw_recorder(probe, {"/joint_states": JointState, "/clock": Clock})
+    sent: list[int] = []  # source (publication) timestamps of the replayed /joint_states
+    probe.node.create_subscription(JointState, "/joint_states",
+                                   lambda _, info: sent.append(info["source_timestamp"]),
+                                   QOS, raw=True)
+    rep = graph.start("scalf_tools", "replay", params={
+        "bag": str(run.bag), "topics": "[/joint_states]", "start_offset": 1.0,
+        "duration": 0.2, "loop": True, "rate": 0.5, "clock": "generated",
+        "wait_topics": "[/joint_states]"})
+    window = [k * PERIOD_NS for k in range(500, 600)]    # 1.000 .. 1.198 s
+    wait_for(lambda: len(got["/joint_states"]) >= 3 * len(window), 60.0, "three passes")
+    graph.stop_child(rep, signal.SIGINT)
+    assert rep.proc.returncode in (0, -signal.SIGINT), rep.log()[-2000:]
+    stamps = [s for s, _ in got["/joint_states"]]
+    passes = [stamps[i:i + len(window)] for i in range(0, 3 * len(window), len(window))]
+    assert all(p == window for p in passes), "each pass is the window, in order"
+    n = len(window)
+    for i in range(3):
+        wall = (sent[i * n + n - 1] - sent[i * n]) * 1e-9
+        print(f"pass {i}: {wall:.3f} s wall for {(n - 1) * PERIOD_NS * 1e-9:.3f} s of bag")
+        assert wall >= 0.99 * (n - 1) * PERIOD_NS * 1e-9 / 0.5, "not faster than rate 0.5"
+    clocks = sorted({s for s, _ in got["/clock"]})
+    assert set(window) <= set(clocks) and all(c in window for c in clocks)
+    with open_bag(run.bag) as bag:
+        payload = {stamp_of(m.data): m.data for m in bag.raw_messages("/joint_states")}
+    assert all(d == payload[s] for s, d in got["/joint_states"]), "recorded bytes"
 
 
 def test_truncated_mcap_reads_the_intact_part(run: RecordedRun, tmp_path: Path) -> None:

@@ -20,8 +20,8 @@
   summary and metadata.yaml, exit 0.
 - Progress: `~/progress` (rosgraph_msgs/Clock, e.g. /record/progress; not recorded) carries
   the newest /clock the recorder has taken. A passive subscriber that the OS starves for
-  longer than the publishers' history (depth 10 in this stack: 20 ms at 500 Hz) loses
-  messages (docs/recording.md); a test can bound the recorder's lag by waiting on it.
+  longer than the publishers' history (sim: depth 100 = 200 ms at 500 Hz, other nodes 10)
+  loses messages (docs/recording.md); a test can bound the recorder's lag by waiting on it.
 """
 
 from __future__ import annotations
@@ -268,6 +268,9 @@ class Recorder(Node):
                 return n
             data, info = got
             n += 1
+            self.t_last_msg = time.monotonic()
+            if self.t_first_msg is None:
+                self.t_first_msg = self.t_last_msg
             if not s.received:
                 s.received = True
                 self.get_logger().info(f"receiving {s.topic}")
@@ -309,10 +312,6 @@ class Recorder(Node):
             self.writer.write(s.topic, st.stamp_ns, data, src, seq or 0)
             s.count += 1
             self._unflushed += 1
-            now = time.monotonic()
-            if self.t_first_msg is None:
-                self.t_first_msg = now
-            self.t_last_msg = now
 
     def periodic(self) -> None:
         """Graph poll and time-based flush."""
@@ -333,7 +332,7 @@ class Recorder(Node):
                 quiet = time.monotonic()
         self._write(self.stamper.flush())
         self.writer.close()
-        wall = (self.t_last_msg - self.t_first_msg) if self.t_first_msg else 0.0
+        wall = (self.t_last_msg - self.t_first_msg) if self.t_first_msg else 0.0  # receipt
         n = self.writer.message_count
         mb = self.writer.bytes_written / 1e6
         span = (self.writer.end_ns - (self.writer.start_ns or 0)) * 1e-9

@@ -33,7 +33,7 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-from scalf_description.ros_params import ConfigError, P, declare_all, run_node
+from scalf_description.ros_params import STOP, ConfigError, P, declare_all, run_node
 from scalf_tools.bagio import Bag, BagError, open_bag
 from scalf_tools.msg_utils import msg_class
 from scalf_tools.node_utils import declare_string_array
@@ -128,16 +128,26 @@ class Replay(Node):
             f"{', looping' if self.p['loop'] else ''}")
 
     def wait_for_subscribers(self) -> None:
-        """Block until every topic of `wait_topics` has a subscriber (or the timeout)."""
-        want = list(self.pubs) if self.wait_topics == ["*"] else [
-            self.get_topic_name_of(t) for t in self.wait_topics]
-        missing = [t for t in want if t not in self.pubs]
-        if missing:
-            raise ConfigError(f"parameter 'wait_topics': {missing} are not replayed")
+        """Block until every topic of `wait_topics` (bag or remapped names) has `wait_count`
+        subscribers, or `wait_timeout` passed."""
+        by_name = dict(self.pubs)
+        by_name.update({pub.topic_name: pub for pub in self.pubs.values()})
+        want = list(self.pubs.values()) if self.wait_topics == ["*"] else []
+        if self.wait_topics != ["*"]:
+            missing = []
+            for t in self.wait_topics:
+                t = t if t.startswith("/") else "/" + t
+                if t in by_name:
+                    want.append(by_name[t])
+                else:
+                    missing.append(t)
+            if missing:
+                raise ConfigError(f"parameter 'wait_topics': {missing} are not replayed "
+                                  f"(replayed: {sorted(by_name)})")
         deadline = time.monotonic() + self.p["wait_timeout"]
-        while self.context.ok():
-            lacking = [t for t in want
-                       if self.pubs[t].get_subscription_count() < self.p["wait_count"]]
+        while self.running:
+            lacking = [pub.topic_name for pub in want
+                       if pub.get_subscription_count() < self.p["wait_count"]]
             if not lacking:
                 return
             if time.monotonic() > deadline:
@@ -150,9 +160,10 @@ class Replay(Node):
         """Subscribe to `sync_topic` once it is in the graph (its type comes from there)."""
         if self._executor is None:
             return
+        types: list[str] = []
         name = self.resolve_topic_name(self.p["sync_topic"])
         deadline = time.monotonic() + self.p["wait_timeout"]
-        while self.context.ok():
+        while self.running:
             types = dict(self.get_topic_names_and_types()).get(name)
             if types:
                 break
@@ -162,7 +173,7 @@ class Replay(Node):
             time.sleep(0.05)
         sub = self.create_subscription(msg_class(types[0]), name, self._on_sync, QoSProfile(
             depth=100, reliability=ReliabilityPolicy.RELIABLE), raw=True)
-        while self.context.ok() and sub.get_publisher_count() == 0:
+        while self.running and sub.get_publisher_count() == 0:
             if time.monotonic() > deadline:
                 raise ConfigError(f"parameter 'sync_topic': no publisher of {name} matched")
             time.sleep(0.02)
@@ -176,7 +187,7 @@ class Replay(Node):
 
     def _wait_sync(self, t_ns: int) -> None:
         deadline = time.monotonic() + self.p["sync_timeout"]
-        while self.sync_max < t_ns and self.context.ok():
+        while self.sync_max < t_ns and self.running:
             if time.monotonic() > deadline:
                 self.sync_timeouts += 1
                 if self.sync_timeouts == 1:
@@ -185,10 +196,6 @@ class Replay(Node):
                         f"{self.p['sync_timeout']:g} s: going on (further timeouts counted)")
                 return
             self._executor.spin_once(timeout_sec=0.01)
-
-    def get_topic_name_of(self, topic: str) -> str:
-        """A wait_topics entry as a replayed (bag) topic name."""
-        return topic if topic.startswith("/") else "/" + topic
 
     def play_once(self) -> bool:
         """One pass over the bag; False if stopped."""
@@ -202,7 +209,7 @@ class Replay(Node):
                 self._wait_sync(group)
             group = m.log_time
             while True:
-                if not self.context.ok():
+                if not self.running:
                     return False
                 wait = timing.due(m.log_time) - time.monotonic()
                 if wait <= 0.0:
@@ -219,9 +226,14 @@ class Replay(Node):
             self._wait_sync(group)
         return True
 
+    @property
+    def running(self) -> bool:
+        """False once SIGINT/SIGTERM arrived (run_node sets STOP) or rclpy shut down."""
+        return self.context.ok() and not STOP.is_set()
+
     def finish(self) -> None:
-        """Wait for reliable acknowledgements, then report."""
-        if self.context.ok() and self.p["ack_timeout"] > 0:
+        """Wait for reliable acknowledgements (not after SIGINT), then report."""
+        if self.running and self.p["ack_timeout"] > 0:
             timeout = Duration(nanoseconds=int(self.p["ack_timeout"] * 1e9))
             for topic, pub in self.pubs.items():
                 if pub.get_subscription_count() and not pub.wait_for_all_acked(timeout):
