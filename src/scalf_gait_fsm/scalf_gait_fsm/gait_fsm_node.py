@@ -21,7 +21,7 @@ from scalf_description.ros_params import (
 from scalf_gait_fsm.gait_core import GaitFsm, GaitFsmConfig, GaitRequest as Req, OdomState
 from scalf_msgs.msg import FootContacts, GaitRequest, GaitState, TorsoState
 
-RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)  # see sim_node.py
 NODE_PARAMS = [
     P("control_rate", 500.0, "nominal tick rate, for the first dt [Hz]", 50.0, 2000.0),
 ]

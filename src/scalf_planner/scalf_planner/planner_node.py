@@ -23,7 +23,7 @@ from scalf_gait_fsm.gait_fsm_node import odom_state
 from scalf_msgs.msg import GaitState, LegTargets, TorsoState
 from scalf_planner.planner_core import PlannerConfig, PlannerCore
 
-RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)  # see sim_node.py
 
 
 def gait_state_view(msg: GaitState, t: float) -> SimpleNamespace:

@@ -36,7 +36,7 @@ from scalf_vmc.bridge import (
 from scalf_vmc.interfaces import LegTargets, TorsoTargets, rp_matrix
 from scalf_vmc.vmc_core import VmcCore, vmc_gains_from_dict
 
-RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)  # see sim_node.py
 NODE_PARAMS = [
     robot_params_param(),
     P("control_rate", 500.0, "nominal control rate, for the first dt [Hz]", 50.0, 2000.0),
