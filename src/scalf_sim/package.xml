@@ -14,6 +14,7 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>scalf_msgs</exec_depend>
   <exec_depend>scalf_description</exec_depend>
   <!-- mujoco comes from PyPI (scripts/requirements.txt); no rosdep key exists for it. -->

@@ -13,14 +13,21 @@ In both modes nothing steps before the first command (the current tick is re-sen
 once, and keeps stepping in real time and publishing; a command for the current tick resumes
 normal operation. /disturbance (WrenchStamped, world frame) pushes the torso for
 `disturbance_duration` seconds, starting at its header stamp if that lies in the future.
+
+In realtime mode the sim counts met and missed control deadlines (`realtime_stats`) and
+publishes the cumulative counters every `realtime_stats_period` on /sim/realtime_stats
+(diagnostic_msgs/DiagnosticStatus); the totals are logged at shutdown. `viewer:=true` opens
+MuJoCo's passive viewer when a display exists (headless otherwise, with a warning).
 """
 
 from __future__ import annotations
 
 import math
+import os
 import time
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
@@ -34,6 +41,7 @@ from scalf_description.ros_params import (
     ConfigError, P, declare_all, load_robot, ns_to_stamp, robot_params_param, run_node,
     spin_events, stamp_to_ns)
 from scalf_msgs.msg import FootContacts
+from scalf_sim.realtime_stats import DeadlineMonitor, DeadlineSnapshot, snapshot_to_pairs
 from scalf_sim.sim_core import SimCore
 
 PARAMS = [
@@ -68,6 +76,10 @@ PARAMS = [
     P("imu_frame", "imu_link", "IMU frame id", read_only=True),
     P("range_frame", "range_link", "terrain range sensor frame id", read_only=True),
     P("stop_after", 0.0, "stop stepping at this sim time, 0 = never [s]", 0.0, 1.0e6),
+    P("realtime_stats_period", 1.0, "realtime mode: /sim/realtime_stats period [s wall]", 0.05,
+      60.0, read_only=True),
+    P("viewer", False, "open MuJoCo's passive viewer (needs a display)", read_only=True),
+    P("viewer_rate", 30.0, "viewer refresh rate [Hz wall]", 1.0, 240.0, read_only=True),
 ]
 
 # Depth 100: a slow reader (a test probe, the recorder) keeps up to 0.2 s of backlog without
@@ -121,6 +133,11 @@ class SimNode(Node):
         self.cmd_names: list[str] = []
         self.warned: set[str] = set()
         self.stopped = False
+        self.cmd_stamp: int | None = None
+        self.deadlines: DeadlineMonitor | None = None
+        self.viewer = None
+        self.viewer_threads: list = []
+        self.viewer_next = 0.0
 
         self.pub_clock = self.create_publisher(Clock, "/clock", RELIABLE)
         self.pub_js = self.create_publisher(JointState, "/joint_states", RELIABLE)
@@ -136,6 +153,12 @@ class SimNode(Node):
                                           self._on_watchdog)
         if not self.lockstep:
             self.create_timer(self.period_ns * 1e-9, self._on_realtime_tick)
+            self.deadlines = DeadlineMonitor(self.period_ns)
+            self.pub_rt = self.create_publisher(DiagnosticStatus, "/sim/realtime_stats",
+                                                RELIABLE)
+            self.create_timer(self.p["realtime_stats_period"], self._on_realtime_stats)
+        if self.p["viewer"]:
+            self._open_viewer()
         self.get_logger().info(
             f"world '{self.p['world']}', {self.p['mode']}, physics {self.p['physics_rate']:.0f}"
             f" Hz, control {self.p['control_rate']:.0f} Hz; waiting for the first command")
@@ -207,15 +230,22 @@ class SimNode(Node):
         rng = self.core.terrain_range()
         self.m_range.range = float(rng) if math.isfinite(rng) else math.inf
         self.pub_range.publish(self.m_range)
+        if self.deadlines is not None:
+            self.deadlines.published(t_ns, time.monotonic())
 
     # ----------------------------------------------------------------- stepping
-    def _step(self, tau: np.ndarray) -> None:
+    def _step(self, tau: np.ndarray, cmd_stamp: int | None = None) -> None:
+        """One control period with `tau` (the command stamped `cmd_stamp`, None: damping)."""
         t_ns = self.tick * self.period_ns
+        if self.deadlines is not None:
+            self.deadlines.step(t_ns, cmd_stamp, time.monotonic())
         while self.pending_push and self.pending_push[0][0] <= t_ns:
             _, force, torque = self.pending_push.pop(0)
             self.core.apply_disturbance(force, torque, self.p["disturbance_duration"])
         self.core.step_control(tau)
         self.tick += 1
+        if self.viewer is not None:
+            self._sync_viewer()
         stop_after = self.p["stop_after"]
         if stop_after > 0.0 and self.tick * self.period_ns >= stop_after * 1e9:
             self.stopped = True
@@ -251,6 +281,9 @@ class SimNode(Node):
         if self.lockstep and stamp != now_ns:
             return  # a stale or early command: wait for the one of the current tick
         self.last_cmd_wall = time.monotonic()
+        self.cmd_stamp = stamp
+        if self.deadlines is not None:
+            self.deadlines.command(stamp, self.last_cmd_wall)
         if not self.first_command:
             self.first_command = True
             self.get_logger().info("first command received: stepping")
@@ -266,7 +299,7 @@ class SimNode(Node):
             return
         if self.damping:
             return  # the watchdog steps while damping
-        self._step(self.tau)
+        self._step(self.tau, self.cmd_stamp)
 
     def _on_watchdog(self) -> None:
         now = time.monotonic()
@@ -314,10 +347,85 @@ class SimNode(Node):
             resp.success, resp.message = False, str(exc)
         return resp
 
+    # ----------------------------------------------------------------- realtime stats
+    def _on_realtime_stats(self) -> None:
+        if self.deadlines is None or self.deadlines.start is None:
+            return
+        snap = self.deadlines.snapshot(time.monotonic())
+        msg = DiagnosticStatus()
+        msg.name = "sim: realtime control deadlines"
+        msg.hardware_id = "scalf_sim"
+        msg.level = DiagnosticStatus.OK if snap.missed_fraction < 0.01 else DiagnosticStatus.WARN
+        msg.message = _deadline_text(snap)
+        msg.values = [KeyValue(key=k, value=v) for k, v in snapshot_to_pairs(snap)]
+        self.pub_rt.publish(msg)
+
+    def destroy_node(self) -> None:
+        """Log the realtime deadline totals and close the viewer, then destroy."""
+        if self.deadlines is not None and self.deadlines.start is not None:
+            snap = self.deadlines.snapshot(time.monotonic())
+            print(f"[sim] realtime totals: {_deadline_text(snap)}", flush=True)
+        if self.viewer is not None:
+            try:
+                self.viewer.close()
+            except Exception:  # noqa: BLE001 - the window may already be gone
+                pass
+            # The viewer's render thread must end before GLFW's atexit terminate runs
+            # (measured: a segfault otherwise).
+            for t in self.viewer_threads:
+                t.join(timeout=3.0)
+            self.viewer = None
+        super().destroy_node()
+
+    # ----------------------------------------------------------------- viewer
+    def _open_viewer(self) -> None:
+        if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+            self.get_logger().warning("viewer:=true but there is no display (DISPLAY and "
+                                      "WAYLAND_DISPLAY are unset): running headless")
+            return
+        import threading
+
+        before = set(threading.enumerate())
+        try:
+            import mujoco.viewer
+
+            self.viewer = mujoco.viewer.launch_passive(
+                self.core.model, self.core.data, show_left_ui=False, show_right_ui=False)
+        except Exception as exc:  # noqa: BLE001 - GLFW/OpenGL problems: stay headless
+            self.get_logger().warning(f"could not open the MuJoCo viewer ({exc}): running "
+                                      "headless")
+            self.viewer = None
+            return
+        self.viewer_threads = [t for t in threading.enumerate() if t not in before]
+        self.get_logger().info("MuJoCo passive viewer open (close its window to detach)")
+
+    def _sync_viewer(self) -> None:
+        now = time.monotonic()
+        if now < self.viewer_next:
+            return
+        self.viewer_next = now + 1.0 / self.p["viewer_rate"]
+        if not self.viewer.is_running():
+            self.get_logger().info("viewer window closed: continuing headless")
+            self.viewer = None
+            return
+        self.viewer.sync()
+
     def _warn_once(self, key: str, text: str) -> None:
         if key not in self.warned:
             self.warned.add(key)
             self.get_logger().warning(text)
+
+
+def _deadline_text(s: DeadlineSnapshot) -> str:
+    """One line: deadlines since the first realtime step, latency of the last window."""
+    ms = 1e3
+    return (f"{s.wall:.1f} s wall, {s.periods} periods, {s.steps} steps "
+            f"({s.steps / s.periods if s.periods else 0.0:.2f}x real time); missed "
+            f"{s.missed} ({100 * s.missed_fraction:.2f} %): {s.one_late} steps with the "
+            f"previous tick's command, {s.older} older, {s.damped} damped, "
+            f"{max(0, s.periods - s.steps)} periods not stepped; round trip (last window) "
+            f"p50 {ms * s.latency_p50:.2f} ms, p99 {ms * s.latency_p99:.2f} ms, max "
+            f"{ms * s.latency_max:.2f} ms")
 
 
 def main(args: list[str] | None = None) -> None:
