@@ -28,6 +28,7 @@ setup(
             "replay = scalf_tools.replay_node:main",
             "analyze = scalf_tools.analyze:main",
             "teleop_keyboard = scalf_tools.teleop_keyboard_node:main",
+            "bench_realtime = scalf_tools.bench_realtime:main",
         ],
     },
 )
