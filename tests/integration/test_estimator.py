@@ -2,19 +2,27 @@
 
 The test's own PD commander holds a stand; the test pushes the robot sideways, then lifts it
 with an upward push so it leaves the ground (a ballistic phase) and lands again.
+
+The commander answers a tick only once the estimator has published its /torso_state for it,
+so the estimator is on the lockstep path as in the graph (sim -> estimator -> vmc -> sim): a
+loaded machine slows the run down instead of making the estimator drop ticks. The pushes
+start at fixed sim times (the /disturbance header stamp), so the run is reproducible.
 """
 
 from __future__ import annotations
 
 import math
+import threading
 
 import numpy as np
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
 
 from harness import wait_for
-from ros_helpers import PdCommander
+from ros_helpers import KD, KP
+from scalf_description.params import JOINT_NAMES, load_robot_params
 from scalf_msgs.msg import FootContacts, TorsoState
 
 QOS = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)  # a slow probe loses nothing
@@ -22,6 +30,58 @@ QOS = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)  # a slow p
 
 def _ns(msg) -> int:
     return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+class EstimatorGatedPd:
+    """PD-to-home /joint_commands for a tick once both its /joint_states and the
+    estimator's /torso_state of the same stamp are in."""
+
+    def __init__(self, probe) -> None:
+        self.home = np.array(load_robot_params().home_q, dtype=float)
+        self.count = 0
+        self.last_stamp_ns = -1
+        self.lock = threading.Lock()
+        self.joints: dict[int, JointState] = {}
+        self.estimated: set[int] = set()
+        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        self.pub = probe.node.create_publisher(JointState, "/joint_commands", qos)
+        probe.node.create_subscription(JointState, "/joint_states", self._on_joints, qos)
+        probe.node.create_subscription(TorsoState, "/torso_state", self._on_estimate, qos)
+
+    def _on_joints(self, msg: JointState) -> None:
+        with self.lock:
+            self.joints[_ns(msg)] = msg
+            self._answer(_ns(msg))
+
+    def _on_estimate(self, msg: TorsoState) -> None:
+        with self.lock:
+            self.estimated.add(_ns(msg))
+            self._answer(_ns(msg))
+
+    def _answer(self, ns: int) -> None:
+        if ns <= self.last_stamp_ns or ns not in self.joints or ns not in self.estimated:
+            return
+        js = self.joints[ns]
+        q, qd = np.asarray(js.position), np.asarray(js.velocity)
+        cmd = JointState()
+        cmd.header.stamp = js.header.stamp
+        cmd.name = list(JOINT_NAMES)
+        cmd.effort = (KP * (self.home - q) - KD * qd).tolist()
+        self.pub.publish(cmd)
+        self.last_stamp_ns = ns
+        self.count += 1
+        self.joints = {k: v for k, v in self.joints.items() if k > ns}
+        self.estimated = {k for k in self.estimated if k > ns}
+
+
+def _push(probe, qos, force: tuple[float, float, float], t_start: float) -> None:
+    """A /disturbance push (the sim's disturbance_duration, 0.2 s) from sim time t_start."""
+    pub = probe.node.create_publisher(WrenchStamped, "/disturbance", qos)
+    w = WrenchStamped()
+    ns = int(round(t_start * 1e9))
+    w.header.stamp.sec, w.header.stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
+    w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = force
+    pub.publish(w)
 
 
 def _rpy(q) -> tuple[float, float, float]:
@@ -49,25 +109,18 @@ def test_estimator_tracks_ground_truth_through_push_and_flight(graph, probe) -> 
     for topic, typ in (("/odom", Odometry), ("/ground_truth/odom", Odometry),
                        ("/torso_state", TorsoState), ("/foot_contacts", FootContacts)):
         probe.subscribe(topic, typ, QOS)
-    cmd = PdCommander(probe)
+    cmd = EstimatorGatedPd(probe)
     wait_for(lambda: probe.count("/odom") > 0, 30.0, "the estimator to become ready")
     wait_for(lambda: cmd.count >= 500, 60.0, "1 s of standing")
-    push = probe.node.create_publisher(WrenchStamped, "/disturbance", QOS)
-    w = WrenchStamped()
-    w.wrench.force.y = 700.0  # a PD stand tips over at ~2 kN
-    push.publish(w)
-    n0 = cmd.count
-    wait_for(lambda: cmd.count >= n0 + 750, 60.0, "1.5 s after the lateral push")
-    w = WrenchStamped()
-    w.wrench.force.z = 300.0 * 9.81 * 1.6  # lift: net 0.6 g up for 0.2 s
-    push.publish(w)
-    n1 = cmd.count
-    wait_for(lambda: cmd.count >= n1 + 1000, 60.0, "2 s of flight and landing")
+    _push(probe, QOS, (0.0, 700.0, 0.0), 1.1)  # a PD stand tips over at ~2 kN
+    wait_for(lambda: cmd.count >= 1250, 60.0, "1.5 s after the lateral push")
+    _push(probe, QOS, (0.0, 0.0, 300.0 * 9.81 * 1.6), 2.6)  # lift: net 0.6 g up for 0.2 s
+    wait_for(lambda: cmd.count >= 2300, 60.0, "2 s of flight and landing")
     gt = {_ns(m): m for m in probe.snapshot("/ground_truth/odom")}
     est = {_ns(m): m for m in probe.snapshot("/odom")}
     hag = {_ns(m): m.height_above_ground for m in probe.snapshot("/torso_state")}
     stamps = sorted(set(gt) & set(est))
-    assert len(stamps) > 1500
+    assert len(stamps) > 1500, f"{len(gt)} ground-truth, {len(est)} /odom, {len(hag)} /torso_state"
     # A real ballistic phase happened: every foot off the ground at once.
     fc = probe.snapshot("/foot_contacts")
     airborne = [m for m in fc if not any(m.contact)]
