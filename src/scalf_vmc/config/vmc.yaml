@@ -49,13 +49,14 @@
         k_omega: 2000.0
         # Not in eq. 10: an integral of the horizontal velocity error (clamped to i_max,
         # integrated while a foot is in stance), against the static velocity error the paper
-        # reports (§3.1, Fig. 8). OFF for now: it drives the ESTIMATED velocity to the
-        # command, and the estimate reads ~5 % low in trot (foot-sphere rolling, not yet
-        # modelled), so the true speed overshot (3.2 m/s commanded -> 3.46 m/s, harness).
-        # k_fx with the flight-phase scale (velocity_force_scale) tracks within 1 % without
-        # it. Suggested once the estimate is unbiased: 500 N/m, i_max 300 N. [N/m], [N]
-        k_ix: 0.0
-        k_iy: 0.0
+        # reports (§3.1, Fig. 8). It drives the ESTIMATED velocity to the command, so it
+        # needs an unbiased estimate: with the foot-sphere rolling modelled in the estimator
+        # (trot 1 m/s: estimate 0.935 vs truth 0.932), the in-process harness measured
+        # without / with it: trot 0.5 -> 0.465 / 0.503, 1.0 -> 0.932 / 1.007, 2.0 -> 1.842 /
+        # 2.008 m/s; flying trot 3.2 -> 3.05 / 3.31 m/s; trot 2.6 -> 2.59 m/s with it.
+        # 500 N/m with k_x = 1000 N/(m/s): 2 s integral time. [N/m], [N/m], [N]
+        k_ix: 500.0
+        k_iy: 500.0
         i_max: 300.0
 
       qp:                     # eq. 11

@@ -44,8 +44,8 @@ class TorsoGains:
     k_beta: float = 4.0e4  # eq. 10 k_beta (1st): pitch stiffness [N m/rad]
     d_beta: float = 2.5e3  # eq. 10 k_beta (2nd, text: k_beta-dot): pitch damping
     k_omega: float = 2.0e3  # eq. 10 k_omega: yaw-rate gain [N m/(rad/s)]
-    k_ix: float = 0.0  # not in eq. 10: integral of the vx error [N/m]
-    k_iy: float = 0.0  # not in eq. 10: integral of the vy error [N/m]
+    k_ix: float = 500.0  # not in eq. 10: integral of the vx error [N/m]
+    k_iy: float = 500.0  # not in eq. 10: integral of the vy error [N/m]
     i_max: float = 300.0  # clamp of each integral force [N]
 
 
