@@ -259,6 +259,8 @@ class SimCore:
         d.ctrl[:] = 0.0
         self._disturbance = np.zeros(6)
         self._disturbance_steps = 0
+        self._accel_sum = np.zeros(3)
+        self._accel_mean: np.ndarray | None = None
         self._rng = np.random.default_rng(self.seed)
         nz = self.imu_noise
         self._gyro_bias = np.asarray(nz.gyro_bias, float) + nz.gyro_bias_std * \
@@ -277,6 +279,8 @@ class SimCore:
         control period: n_substeps physics steps, zero-order hold."""
         m, d = self.model, self.data
         d.ctrl[self._act] = self.clamp_torques(tau12)
+        acc = self._accel_sum
+        acc[:] = 0.0
         for _ in range(self.n_substeps):
             if self._disturbance_steps > 0:
                 d.xfrc_applied[self._torso] = self._disturbance
@@ -284,6 +288,11 @@ class SimCore:
             else:
                 d.xfrc_applied[self._torso] = 0.0
             mujoco.mj_step(m, d)
+            acc += d.sensordata[self._s_accel]  # specific force during that physics step
+        # The IMU reports the mean specific force over the control period (as an IMU that
+        # samples at the physics rate and averages): no push or impact falls between two
+        # control-rate samples (an instantaneous sample lost one tick of every push).
+        self._accel_mean = acc / self.n_substeps
         d.xfrc_applied[self._torso] = self._disturbance if self._disturbance_steps else 0.0
         mujoco.mj_forward(m, d)
 
@@ -333,7 +342,8 @@ class SimCore:
         """Torso IMU with the configured noise and bias (seeded generator)."""
         s, nz, rng = self.data.sensordata, self.imu_noise, self._rng
         gyro = s[self._s_gyro] + self._gyro_bias
-        accel = s[self._s_accel] + self._accel_bias
+        accel = (s[self._s_accel] if self._accel_mean is None else self._accel_mean) \
+            + self._accel_bias
         quat = s[self._s_quat].copy()
         if nz.gyro_std > 0.0:
             gyro = gyro + nz.gyro_std * rng.standard_normal(3)
