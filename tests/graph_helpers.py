@@ -77,3 +77,22 @@ class Operator:
                                   m.pose.pose.position.z] for m in ms]),
                 "vel": rot.apply(vb), "rpy": rot.as_euler("xyz"),
                 "wz": rot.apply(wb)[:, 2]}
+
+
+def estimator_errors(probe, t0: float, t1: float) -> tuple[float, float]:
+    """(horizontal velocity RMS error [m/s], max height error [m]) of the estimator against
+    ground truth between sim times t0 and t1. Needs /ground_truth/odom, /odom (twist in
+    base_link) and /torso_state (height above ground; flat ground at z = 0) recorded."""
+    def world_vel(m) -> np.ndarray:
+        o, v = m.pose.pose.orientation, m.twist.twist.linear
+        return Rotation.from_quat([o.x, o.y, o.z, o.w]).apply([v.x, v.y, v.z])
+
+    def in_window(topic: str) -> dict:
+        return {ns_of(m): m for m in probe.snapshot(topic) if t0 * 1e9 <= ns_of(m) <= t1 * 1e9}
+    gt, est, ts = (in_window(t) for t in ("/ground_truth/odom", "/odom", "/torso_state"))
+    keys = sorted(set(gt) & set(est) & set(ts))
+    if not keys:
+        raise AssertionError("no common ticks of ground truth and estimate")
+    dv = np.array([(world_vel(gt[k]) - world_vel(est[k]))[:2] for k in keys])
+    dz = np.array([gt[k].pose.pose.position.z - ts[k].height_above_ground for k in keys])
+    return float(np.sqrt(np.mean(np.sum(dv ** 2, axis=1)))), float(np.abs(dz).max())

@@ -5,9 +5,11 @@ from __future__ import annotations
 import numpy as np
 from geometry_msgs.msg import WrenchStamped
 
-from graph_helpers import QOS, Operator, ns_of, start_full_graph
+from nav_msgs.msg import Odometry
+
+from graph_helpers import QOS, Operator, estimator_errors, ns_of, start_full_graph
 from harness import wait_for
-from scalf_msgs.msg import FootContacts, GaitRequest, GaitState
+from scalf_msgs.msg import FootContacts, GaitRequest, GaitState, TorsoState
 
 FLIGHT_FORCE = 1.0  # [N] a foot carrying less is off the ground
 
@@ -28,9 +30,12 @@ def _to_flying_trot(op: Operator) -> float:
 
 def test_flying_trot_3_2_m_s(graph, probe) -> None:
     """3.2 m/s for 15 s: no fall, mean >= 3.0 m/s, a >= 20 ms flight in every cycle, flight
-    time within 25 % of the planned t_sky."""
+    time within 25 % of the planned t_sky; estimator: velocity RMS <= 0.10 m/s, height <= 2 cm
+    (the flying-trot accuracy figure of issue 7, measured over the last 10 s)."""
     op = Operator(probe)
     probe.subscribe("/foot_contacts", FootContacts, QOS)
+    probe.subscribe("/odom", Odometry, QOS)
+    probe.subscribe("/torso_state", TorsoState, QOS)
     probe.subscribe("/gait_state", GaitState, QOS, keep=20000)
     start_full_graph(graph)
     _to_flying_trot(op)
@@ -68,6 +73,10 @@ def test_flying_trot_3_2_m_s(graph, probe) -> None:
           f"flights >= 20 ms in {len(cycles)} cycles (min per cycle {min(per_cycle)}), "
           f"median flight {1000 * median_flight:.0f} ms vs planned t_sky "
           f"{1000 * t_sky:.0f} ms")
+    rms_v, max_dz = estimator_errors(probe, t_run + 5.0, t_run + 15.0)
+    print(f"estimator in flying trot at {mean_v:.2f} m/s: horizontal velocity RMS {rms_v:.4f} "
+          f"m/s, max height error {100 * max_dz:.2f} cm")
+    assert rms_v <= 0.10 and max_dz <= 0.02
     assert mean_v >= 3.0
     assert min(per_cycle) >= 1
     assert abs(median_flight - t_sky) <= 0.25 * t_sky

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from graph_helpers import QOS, Operator, ns_of, start_full_graph
-from scalf_msgs.msg import FootContacts, GaitRequest, GaitState
+from nav_msgs.msg import Odometry
+
+from graph_helpers import QOS, Operator, estimator_errors, ns_of, start_full_graph
+from scalf_msgs.msg import FootContacts, GaitRequest, GaitState, TorsoState
 
 
 def _no_fall(w) -> None:
@@ -32,8 +34,11 @@ def test_trot_in_place_20s(graph, probe) -> None:
 
 
 def test_trot_speed_steps(graph, probe) -> None:
-    """0.5 -> 1.0 -> 2.0 m/s, 8 s each: mean speed of the last 5 s within 10 %."""
+    """0.5 -> 1.0 -> 2.0 m/s, 8 s each: mean speed of the last 5 s within 10 %; estimator at
+    2 m/s: horizontal velocity RMS <= 0.10 m/s, height <= 2 cm (issue 7)."""
     op = Operator(probe)
+    probe.subscribe("/odom", Odometry, QOS)
+    probe.subscribe("/torso_state", TorsoState, QOS)
     start_full_graph(graph)
     op.wait_until(0.5, 60.0)
     op.gait(GaitRequest.TROT)
@@ -49,8 +54,12 @@ def test_trot_speed_steps(graph, probe) -> None:
         t += 8.0
     print("trot speed steps (command, mean ground-truth vx over the last 5 s): "
           + ", ".join(f"{c:.1f} -> {m:.3f}" for c, m in results))
+    rms_v, max_dz = estimator_errors(probe, t - 5.0, t)
+    print(f"estimator in trot at 2 m/s: horizontal velocity RMS {rms_v:.4f} m/s, max height "
+          f"error {100 * max_dz:.2f} cm")
     for cmd, mean in results:
         assert abs(mean - cmd) <= 0.10 * cmd, (cmd, mean)
+    assert rms_v <= 0.10 and max_dz <= 0.02
 
 
 def test_trot_lateral_yaw_and_reverse(graph, probe) -> None:
