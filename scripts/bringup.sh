@@ -12,9 +12,10 @@
 #   --viewer       MuJoCo passive viewer (needs a display)
 #   --logs DIR     node logs (default out/bringup)
 #   --domain ID    ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID, else 0)
-# Ctrl-C (SIGINT), SIGTERM or SIGHUP stops every child: SIGINT to each, SIGTERM after 4 s,
-# SIGKILL after 5 s; the recorder finalizes the bag. Exit status 0 after a clean stop, 1 when
-# a node died on its own or had to be killed, 2 for bad options.
+# Ctrl-C (SIGINT), SIGTERM or SIGHUP stops every child: SIGINT to each, SIGTERM after 3.5 s,
+# SIGKILL 1 s later, so all are gone within 5 s; the recorder finalizes the bag on SIGINT
+# and on SIGTERM. It prints when each child was gone. Exit status 0 after a clean stop, 1
+# when a node died on its own or needed SIGTERM/SIGKILL, 2 for bad options.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 S="$ROOT/scripts"
@@ -57,7 +58,7 @@ stop_signal=""
 trap 'stop_signal=${stop_signal:-INT}' INT
 trap 'stop_signal=${stop_signal:-TERM}' TERM
 trap 'stop_signal=${stop_signal:-HUP}' HUP
-trap 'scalf_stop_all 4 || true' EXIT
+trap 'scalf_stop_all 3.5 || true' EXIT
 
 sim_args=("--$mode") ctl_rate=() vmc_args=()
 [ -z "$world" ] || sim_args+=(--world "$world")
@@ -105,10 +106,8 @@ while [ -z "$stop_signal" ]; do
   sleep 0.2 || true  # a Ctrl-C kills the sleep too: not an error
 done
 [ -z "$stop_signal" ] || echo "[bringup] SIG$stop_signal: stopping every node"
-t0=$(date +%s.%N)
-scalf_stop_all 4 || status=1
-t1=$(date +%s.%N)
-echo "[bringup] all nodes stopped in $(awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.1f", b - a }') s"
+scalf_stop_all 3.5 || status=1
+echo "[bringup] stopped (s after the signal): ${SCALF_STOP_TIMES[*]}"
 if [ -n "$record" ]; then
   if grep -q "^\[record\] closed" "$logs/record.log"; then
     grep "^\[record\] closed" "$logs/record.log"

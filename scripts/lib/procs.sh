@@ -9,14 +9,17 @@
 #   scalf_spawn NAME LOG CMD [ARG...]   start CMD (stdin /dev/null, stdout+stderr to LOG,
 #                                       LOG "-" = inherit); its pid is SCALF_LAST_PID
 #   scalf_dead_children                 print the names of children that have exited
-#   scalf_stop_all [GRACE]              stop every child (GRACE s after SIGINT, default 4;
-#                                       then 1 s after SIGTERM); status 1 if one needed more
-#                                       than SIGINT. Idempotent.
+#   scalf_stop_all [GRACE]              stop every child (GRACE s, e.g. 3.5, after SIGINT:
+#                                       SIGTERM, default 4; 1 s later SIGKILL); status 1 if one needed more
+#                                       than SIGINT. Idempotent. SCALF_STOP_TIMES then holds
+#                                       name=seconds after the SIGINT at which each was gone.
 # Messages go to stderr, prefixed with SCALF_TAG (default [scalf]).
 
 SCALF_CHILD_PIDS=()
 SCALF_CHILD_NAMES=()
 SCALF_LAST_PID=""
+SCALF_STOP_TIMES=()
+_SCALF_GONE=()
 SCALF_TAG="${SCALF_TAG:-[scalf]}"
 
 scalf_spawn() {
@@ -58,33 +61,60 @@ _scalf_signal_alive() {
   echo "$sent"
 }
 
-# Wait up to $1 seconds for every child's process group to be gone.
+# Wait until $1 tenths of a second after EPOCHREALTIME $2 for every child's process group to
+# be gone; note when each one went in SCALF_STOP_TIMES (name=seconds after $2).
 _scalf_wait_groups() {
-  local steps i pid alive
-  steps=$(awk -v s="$1" 'BEGIN { printf "%d", s * 20 }')
-  for ((i = 0; i <= steps; i++)); do
+  local limit="$1" start="$2" i now alive
+  while :; do
+    now=$EPOCHREALTIME
     alive=0
-    for pid in "${SCALF_CHILD_PIDS[@]}"; do
-      if _scalf_group_alive "$pid"; then alive=1; break; fi
+    for i in "${!SCALF_CHILD_PIDS[@]}"; do
+      [ -z "${_SCALF_GONE[$i]:-}" ] || continue
+      if _scalf_group_alive "${SCALF_CHILD_PIDS[$i]}"; then
+        alive=1
+      else
+        _SCALF_GONE[$i]=1
+        SCALF_STOP_TIMES+=("${SCALF_CHILD_NAMES[$i]}=$(_scalf_since "$start" "$now")")
+      fi
     done
     [ "$alive" = 0 ] && return 0
+    [ "$(_scalf_since "$start" "$now" | tr -d .)" -lt "$limit" ] || return 1
     sleep 0.05 || true
   done
-  return 1
+}
+
+# "S" or "S.T" seconds -> tenths (3.5 -> 35).
+_scalf_tenths() {
+  local s="$1"
+  case "$s" in
+    *.*) echo $(( ${s%%.*} * 10 + ${s#*.} )) ;;
+    *) echo $(( s * 10 )) ;;
+  esac
+}
+
+# Seconds from EPOCHREALTIME $1 to $2, one decimal ("1.3").
+_scalf_since() {
+  local a="${1/[.,]/}" b="${2/[.,]/}" d
+  d=$(( (b - a) / 100000 ))
+  printf '%d.%d' $((d / 10)) $((d % 10))
 }
 
 scalf_stop_all() {
-  local grace="${1:-4}" left rc=0 pid
+  local grace left rc=0 pid start
+  grace=$(_scalf_tenths "${1:-4}")
+  SCALF_STOP_TIMES=()
+  _SCALF_GONE=()
   [ "${#SCALF_CHILD_PIDS[@]}" -gt 0 ] || return 0
+  start=$EPOCHREALTIME
   _scalf_signal_alive INT >/dev/null
-  if ! _scalf_wait_groups "$grace"; then
+  if ! _scalf_wait_groups "$grace" "$start"; then
     left="$(_scalf_signal_alive TERM)"
-    echo "$SCALF_TAG still running ${grace} s after SIGINT, sent SIGTERM:$left" >&2
+    echo "$SCALF_TAG still running ${1:-4} s after SIGINT, sent SIGTERM:$left" >&2
     rc=1
-    if ! _scalf_wait_groups 1; then
+    if ! _scalf_wait_groups "$((grace + 10))" "$start"; then
       left="$(_scalf_signal_alive KILL)"
-      echo "$SCALF_TAG still running after SIGTERM, sent SIGKILL:$left" >&2
-      _scalf_wait_groups 1 || true
+      echo "$SCALF_TAG still running 1 s after SIGTERM, sent SIGKILL:$left" >&2
+      _scalf_wait_groups "$((grace + 20))" "$start" || true
     fi
   fi
   # Reap (bash keeps the exit statuses); the processes are already gone.
