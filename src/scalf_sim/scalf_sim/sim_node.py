@@ -54,6 +54,8 @@ PARAMS = [
       read_only=True),
     P("pendulum_height", 1.4, "pendulum world: pivot height [m] (paper §3.2)", 0.9, 3.0,
       read_only=True),
+    P("pendulum_x", 0.0, "pendulum world: pivot x, where it strikes the torso [m]", -100.0,
+      100.0, read_only=True),
     P("rough_seed", 1, "rough world: random seed [-]", 0, 1_000_000, read_only=True),
     P("physics_rate", 1000.0, "physics rate [Hz] (>= 1 kHz)", 1000.0, 10000.0, read_only=True),
     P("control_rate", 500.0, "control rate [Hz]", 50.0, 2000.0, read_only=True),
@@ -103,7 +105,8 @@ class SimNode(Node):
                         "rough": {"seed": self.p["rough_seed"],
                                   "friction": self.p["friction"]},
                         "pendulum": {"pendulum_mass": self.p["pendulum_mass"],
-                                     "pivot_height": self.p["pendulum_height"]},
+                                     "pivot_height": self.p["pendulum_height"],
+                                     "pivot_x": self.p["pendulum_x"]},
                         }.get(self.p["world"], {})
         try:
             self.core = SimCore(
