@@ -65,6 +65,7 @@ class EstimatorNode(Node):
         self.imu: dict[int, Imu] = {}
         self.fc: dict[int, FootContacts] = {}
         self.last_ns = -1
+        self.published = False
         self.planned_stance: np.ndarray | None = None
         self.trust = np.ones(4)
         self.odom = Odometry()
@@ -88,6 +89,15 @@ class EstimatorNode(Node):
 
     def _on(self, buf: dict, msg) -> None:
         ns = stamp_to_ns(msg.header.stamp)
+        if ns == self.last_ns and buf is self.js and self.published:
+            # The sim re-sends its current tick while it waits for the first command, so
+            # that late joiners see it: pass the answer on in the same way (a VMC started
+            # after this tick was processed would otherwise wait for ever). Consumers drop
+            # stamps they already processed, so this changes nothing for them.
+            self.pub_ts.publish(self.ts)
+            if self.odom.header.stamp == self.ts.header.stamp:
+                self.pub_odom.publish(self.odom)
+            return
         if ns <= self.last_ns:
             return  # a re-sent tick already processed
         buf[ns] = msg
@@ -149,6 +159,7 @@ class EstimatorNode(Node):
         ts.angular_velocity = [float(v) for v in out.angular_velocity_body]
         ts.faults = int(out.faults)
         self.pub_ts.publish(ts)
+        self.published = True
         if not out.ready:
             return
         m = self.odom
