@@ -19,6 +19,7 @@ import signal
 import sys
 import termios
 import threading
+import time
 from typing import Any, TextIO
 
 import rclpy
@@ -71,6 +72,8 @@ class TeleopNode(Node):
         self.pub_gait = self.create_publisher(GaitRequest, "/gait_request", RELIABLE)
         self._gait_raw: bytes | None = None
         self.last_status = ""
+        self._fsm_checked = -1e9
+        self._fsm = False
         # Raw: /gait_state comes at the control rate; it is deserialized only for display.
         self.create_subscription(GaitState, "/gait_state", self._on_gait_state, RELIABLE,
                                  raw=True)
@@ -107,8 +110,14 @@ class TeleopNode(Node):
                         t=g.header.stamp.sec + 1e-9 * g.header.stamp.nanosec)
 
     def fsm_connected(self) -> bool:
-        """True when a gait FSM subscribes to /gait_request."""
-        return self.pub_gait.get_subscription_count() > 0
+        """True when a node named gait_fsm subscribes to /gait_request (checked once a
+        second: a graph query)."""
+        now = time.monotonic()
+        if now - self._fsm_checked >= 1.0:
+            self._fsm_checked = now
+            self._fsm = any(i.node_name == "gait_fsm" for i in
+                            self.get_subscriptions_info_by_topic("/gait_request"))
+        return self._fsm
 
     def on_key(self, key: str, out: TextIO) -> bool:
         """Apply one key; False when the operator quits."""
