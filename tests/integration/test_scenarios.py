@@ -1,0 +1,83 @@
+"""Paper scenarios through the runner (issue 9): the full graph with `ros2 run` in lockstep,
+`scripts/run_scenario.sh` exit status and report.json checks as the assertions.
+
+The scenario files are the real ones in scenarios/ (short enough to run whole: 11-23 s of
+sim time each); the long ones (the 130 s "8", the slope) run via scripts/results.sh.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from harness import ROOT, next_domain_id
+
+RUNNER = ROOT / "scripts" / "run_scenario.sh"
+
+
+def _run(scenario: Path, out: Path, timeout: float = 840.0) -> tuple[int, dict, str]:
+    env = dict(os.environ, ROS_DOMAIN_ID=str(next_domain_id()))
+    p = subprocess.run([str(RUNNER), str(scenario), "--out", str(out), "--no-plots",
+                        "--progress", "5"], env=env, capture_output=True, text=True,
+                       timeout=timeout, stdin=subprocess.DEVNULL)
+    print(p.stdout[-4000:], p.stderr[-2000:])
+    report = json.loads((out / "report.json").read_text()) if (out / "report.json").exists() \
+        else {}
+    return p.returncode, report, p.stdout + p.stderr
+
+
+def _assert_passed(rc: int, report: dict, names: set[str]) -> dict:
+    checks = {c["name"]: c for c in report["checks"]}
+    assert names <= set(checks), f"checks missing from the report: {names - set(checks)}"
+    failed = {n: (c["value"], c["comparison"], c["limit"]) for n, c in checks.items()
+              if not c["passed"]}
+    assert not failed, f"failed checks: {failed}"
+    assert rc == 0
+    assert report["passed"] is True
+    assert not report["run"]["error"] and not report["run"]["problems"]
+    return checks
+
+
+@pytest.mark.parametrize("name, checks", [
+    ("pendulum_impact", {"max_recovery_time", "gait_at", "no_fall"}),
+    ("transitions", {"gait_sequence", "min_flight_phases", "max_flight_phases:trot",
+                     "min_mean_vx", "no_fall"}),
+    ("top_speed_trot", {"min_mean_vx", "no_fall"}),
+    ("top_speed_flying_trot", {"min_mean_vx", "min_flight_phases", "no_fall"}),
+])
+def test_paper_scenario(name: str, checks: set[str], tmp_path: Path) -> None:
+    rc, report, _ = _run(ROOT / "scenarios" / f"{name}.yaml", tmp_path / name)
+    got = _assert_passed(rc, report, checks)
+    assert (tmp_path / name / "bag" / "metadata.yaml").exists()
+    assert report["metrics"]["falls"]["count"] == 0
+    for c in got.values():
+        assert c["value"] is not None and c["limit"] is not None
+
+
+def test_failing_check_exits_1(tmp_path: Path) -> None:
+    """A stand cannot reach 1 m/s: the check fails, the run does not (exit status 1)."""
+    sc = tmp_path / "stand.yaml"
+    sc.write_text("name: stand_still\nworld: flat\nduration: 1.5\n"
+                  "checks:\n  min_mean_vx: {limit: 1.0, from: 0.5}\n  no_fall: true\n",
+                  encoding="utf-8")
+    rc, report, out = _run(sc, tmp_path / "out")
+    assert rc == 1, out
+    checks = {c["name"]: c for c in report["checks"]}
+    assert not checks["min_mean_vx"]["passed"] and checks["no_fall"]["passed"]
+    assert abs(checks["min_mean_vx"]["value"]) < 0.1
+    assert report["passed"] is False and not report["run"]["error"]
+    assert "FAIL" in out and "PASS" in out
+
+
+def test_bad_scenario_names_the_key(tmp_path: Path) -> None:
+    sc = tmp_path / "bad.yaml"
+    sc.write_text("name: bad\nworld: flat\nduration: 5\nevents:\n  - {t: 1, gait: gallop}\n",
+                  encoding="utf-8")
+    p = subprocess.run([str(RUNNER), str(sc), "--out", str(tmp_path / "o")],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 2
+    assert "'events[0].gait' must be one of" in p.stderr
