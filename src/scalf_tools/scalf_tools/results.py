@@ -38,6 +38,17 @@ def _margin(c: dict[str, Any]) -> str:
     return f"{word} {format_value(abs(float(d)), c.get('unit', ''))}"
 
 
+def _fmt(v: Any, c: dict[str, Any]) -> str:
+    return "" if v is None else format_value(v, c.get("unit", ""))
+
+
+def _goal(c: dict[str, Any]) -> str:
+    lim = c["limit"]
+    if isinstance(lim, list):
+        return " -> ".join(lim)
+    return f"{c['comparison']} {format_value(lim, c.get('unit', ''))}"
+
+
 def _cell(text: Any) -> str:
     return str(text).replace("|", "\\|").replace("\n", " ")
 
@@ -58,7 +69,7 @@ def build(root: Path, reports: Path, doc: Path) -> tuple[str, int]:
              "`scripts/run_scenario.sh scenarios/<name>.yaml --out DIR` on the full ROS graph "
              "in lockstep (docs/scenarios.md defines every check). \"Paper\" is Chen et al. "
              "2019's figure, \"goal\" our limit (to beat the paper), \"measured\" this run.",
-             "", "| scenario | paper § | check | paper | goal | measured | result |",
+             "", "| scenario | paper | check | paper's figure | goal | measured | result |",
              "|---|---|---|---|---|---|---|"]
     sections = []
     failed = 0
@@ -76,40 +87,50 @@ def build(root: Path, reports: Path, doc: Path) -> tuple[str, int]:
         failed += 0 if ok else 1
         summary.append((name, "PASS" if ok else "FAIL"))
         sec = sc.get("paper", {}).get("section", "")
-        for c in rep.get("checks", []):
-            lim = c["limit"]
-            goal = (" -> ".join(lim) if isinstance(lim, list)
-                    else f"{c['comparison']} {format_value(lim, c.get('unit', ''))}")
-            paper = "" if c.get("paper") is None else format_value(c["paper"], c.get("unit", ""))
-            lines.append(f"| {name} | {sec} | {_cell(c['name'])}: {_cell(c['description'])} | "
-                         f"{paper} | {_cell(goal)} | "
+        checks = rep.get("checks", [])
+        head = [c for c in checks if c.get("paper") is not None] or checks[:1]
+        for c in head:
+            lines.append(f"| [{name}](#{name}) | {sec} | {_cell(c['name'])} "
+                         f"| {_cell(_fmt(c.get('paper'), c))} | {_cell(_goal(c))} | "
                          f"{_cell(format_value(c['value'], c.get('unit', '')))} | "
                          f"{'PASS' if c['passed'] else '**FAIL**'} |")
         run = rep.get("run", {})
-        if run.get("error"):
-            lines.append(f"| {name} | {sec} | run | | | {_cell(run['error'][:80])} | **FAIL** |")
-        sec_lines = [f"## {name}: {'PASS' if ok else 'FAIL'}", "",
+        sec_lines = [f"## {name}", "", f"**{'PASS' if ok else 'FAIL'}**. "
                      f"{sc.get('description', '')}", "",
                      f"Paper ({sec}, {sc.get('paper', {}).get('figure', '')}): "
                      f"{sc.get('paper', {}).get('claim', '')}.", "",
-                     f"Run: {sc['duration_s']:g} s sim in {run.get('run_wall_s', 0):.0f} s wall "
-                     f"(x{run.get('real_time_factor', 0):.2f} real time), command "
-                     f"`scripts/run_scenario.sh {sc.get('file', '')} --out DIR`.", ""]
-        for c in rep.get("checks", []):
-            m = _margin(c)
-            det = c.get("details", {})
-            extra = {k: v for k, v in det.items() if k not in ("params",) and
-                     not isinstance(v, (list, dict))}
-            sec_lines.append(f"- `{c['name']}` {'PASS' if c['passed'] else 'FAIL'}: measured "
-                             f"{format_value(c['value'], c.get('unit', ''))}"
-                             + (f", {m}" if m else "")
-                             + (f"; {c['note']}" if c.get("note") else "")
-                             + (f" ({', '.join(f'{k} {_short(v)}' for k, v in extra.items())})"
-                                if extra else ""))
+                     f"Run: {sc['duration_s']:g} s of sim time in "
+                     f"{run.get('run_wall_s', 0):.0f} s wall "
+                     f"(x{run.get('real_time_factor', 0):.2f} real time on the shared "
+                     f"machine): `scripts/run_scenario.sh scenarios/{name}.yaml --out DIR`.",
+                     "", "| check | what | goal | measured | result | margin |",
+                     "|---|---|---|---|---|---|"]
+        for c in checks:
+            sec_lines.append(f"| {_cell(c['name'])} | {_cell(c['description'])}"
+                             + (f" ({_cell(c['note'])})" if c.get("note") else "")
+                             + f" | {_cell(_goal(c))} | "
+                             f"{_cell(format_value(c['value'], c.get('unit', '')))} | "
+                             f"{'PASS' if c['passed'] else '**FAIL**'} | {_margin(c)} |")
+        det = []
+        for c in checks:
+            extra = {k: v for k, v in c.get("details", {}).items()
+                     if k != "params" and not isinstance(v, (list, dict))}
+            if extra:
+                det.append(f"- `{c['name']}`: " + ", ".join(f"{k} {_short(v)}"
+                                                          for k, v in extra.items()))
+            for k in ("crossings", "changes"):
+                if isinstance(c.get("details", {}).get(k), list):
+                    det.append(f"- `{c['name']}` {k}: " + "; ".join(
+                        ", ".join(f"{a} {_short(b)}" for a, b in row.items())
+                        for row in c["details"][k][:12]))
+        if det:
+            sec_lines += ["", "Details:", ""] + det
+        if run.get("error"):
+            sec_lines += ["", f"Run error: {run['error']}"]
         for p in run.get("problems", []):
             sec_lines.append(f"- run problem: {p}")
         if name in notes:
-            sec_lines += ["", f"Note: {str(notes[name]).strip()}"]
+            sec_lines += ["", f"Note: {' '.join(str(notes[name]).split())}"]
         plots = rep.get("plots") or {}
         dest = img_root / name
         for key in PLOTS.get(name, ("scenario",)):

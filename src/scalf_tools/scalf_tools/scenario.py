@@ -680,6 +680,10 @@ def format_value(v: Any, unit: str = "") -> str:
         return "n/a"
     if isinstance(v, list):
         return " -> ".join(str(x) for x in v)
+    if unit in ("falls", "phases") and isinstance(v, (int, float)) and float(v).is_integer():
+        return str(int(v))
+    if isinstance(v, str):
+        return v
     if isinstance(v, float):
         txt = f"{v:.3f}" if abs(v) < 100 else f"{v:.1f}"
     else:
