@@ -88,6 +88,16 @@ def build(root: Path, reports: Path, doc: Path) -> tuple[str, int]:
         summary.append((name, "PASS" if ok else "FAIL"))
         sec = sc.get("paper", {}).get("section", "")
         checks = rep.get("checks", [])
+        try:   # the paper's figures as the scenario file states them now
+            from scalf_tools.scenario import load_scenario
+
+            papers = {c.name: c.paper for c in load_scenario(
+                root / "scenarios" / f"{name}.yaml").checks}
+            for c in checks:
+                if c.get("paper") is None:
+                    c["paper"] = papers.get(c["name"])
+        except (OSError, ValueError):
+            pass
         head = [c for c in checks if c.get("paper") is not None] or checks[:1]
         for c in head:
             lines.append(f"| [{name}](#{name}) | {sec} | {_cell(c['name'])} "
