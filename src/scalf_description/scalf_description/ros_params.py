@@ -94,11 +94,40 @@ def load_robot(path: str) -> RobotParams:
         raise ConfigError(f"robot parameter file '{target}': {exc}") from None
 
 
+def one_line(text: str) -> str:
+    """`text` on one line: its non-blank lines joined with '; ' (YAML errors span lines)."""
+    return "; ".join(part.strip() for part in str(text).splitlines() if part.strip())
+
+
+def check_params_files(argv: list[str]) -> None:
+    """Raise `ConfigError` naming a `--params-file` of `argv` that is missing or not YAML.
+
+    rcl would reject it too, but in two lines ("Failed to parse global arguments" and its
+    parser's position); this names the file and the YAML problem in one."""
+    import yaml
+
+    for flag, path in zip(argv, argv[1:]):
+        if flag != "--params-file":
+            continue
+        try:
+            with open(path, encoding="utf-8") as fh:
+                yaml.safe_load(fh)
+        except OSError as exc:
+            raise ConfigError(f"parameter file '{path}': {exc.strerror or exc}") from None
+        except yaml.YAMLError as exc:
+            raise ConfigError(f"parameter file '{path}': not valid YAML: {exc}") from None
+
+
 def run_node(make_node: Callable[[], Node], spin: Callable[[Node], None] | None = None,
              args: list[str] | None = None) -> None:
     """Jazzy main(): init, spin in try, clean shutdown; config errors exit 2 in one line.
 
     SIGINT and SIGTERM set `STOP`; `spin` must return when it is set (spin_events does)."""
+    try:
+        check_params_files(list(sys.argv if args is None else args))
+    except ConfigError as exc:
+        print(f"[FATAL] {one_line(str(exc))}", file=sys.stderr)
+        sys.exit(2)
     try:
         # Our own SIGINT/SIGTERM handling: the signal only sets STOP, and spin_events returns
         # between callbacks, so no callback is cut by a KeyboardInterrupt at shutdown.
@@ -106,7 +135,7 @@ def run_node(make_node: Callable[[], Node], spin: Callable[[Node], None] | None 
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, lambda *_: STOP.set())
     except Exception as exc:  # noqa: BLE001 - rcl reports bad --params-file etc. here
-        print(f"[FATAL] could not start: {exc}".splitlines()[0], file=sys.stderr)
+        print(f"[FATAL] could not start: {one_line(str(exc))}", file=sys.stderr)
         sys.exit(2)
     node = None
     code = 0
@@ -119,7 +148,7 @@ def run_node(make_node: Callable[[], Node], spin: Callable[[Node], None] | None 
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ConfigError as exc:
-        print(f"[FATAL] {exc}", file=sys.stderr)
+        print(f"[FATAL] {one_line(str(exc))}", file=sys.stderr)
         code = 2
     finally:
         if node is not None:
