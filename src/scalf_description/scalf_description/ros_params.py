@@ -32,6 +32,20 @@ from scalf_description.params import RobotParams, default_robot_yaml, load_robot
 
 
 STOP = threading.Event()  # set by SIGINT / SIGTERM in nodes started through run_node
+_SPINNING: list[Any] = []  # futures spin_events waits on; a stop signal completes them
+
+
+def request_stop(*_: Any) -> None:
+    """SIGINT / SIGTERM handler: set `STOP` and end the current spin_events wait.
+
+    A node flooded with messages (its callbacks cannot keep up) never leaves the
+    EventsExecutor's spin_until_future_complete at its timeout (measured: a subscriber
+    needing 4 ms per message at 2 kHz ignored SIGINT for 12 s, until SIGKILL); completing
+    the future it waits on does end it (the handler runs between two callbacks)."""
+    STOP.set()
+    for future in list(_SPINNING):
+        if not future.done():
+            future.set_result(None)
 
 
 class ConfigError(Exception):
@@ -133,7 +147,7 @@ def run_node(make_node: Callable[[], Node], spin: Callable[[Node], None] | None 
         # between callbacks, so no callback is cut by a KeyboardInterrupt at shutdown.
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
         for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, lambda *_: STOP.set())
+            signal.signal(sig, request_stop)
     except Exception as exc:  # noqa: BLE001 - rcl reports bad --params-file etc. here
         print(f"[FATAL] could not start: {one_line(str(exc))}", file=sys.stderr)
         sys.exit(2)
@@ -170,11 +184,13 @@ def spin_events(node: Node) -> None:
     from rclpy.task import Future
 
     never = Future()
+    _SPINNING.append(never)
     try:
         # EventsExecutor.spin() does not return on SIGINT (rclpy 7.1.6, measured), and
         # spin_once() pays Python overhead per event: spin_until_future_complete on a future
-        # that never completes dispatches events natively and returns every 0.1 s (or
-        # raises ExternalShutdownException on shutdown, which run_node handles).
+        # that only a stop signal completes (request_stop) dispatches events natively and
+        # returns every 0.1 s while idle (or raises ExternalShutdownException on shutdown,
+        # which run_node handles).
         while node.context.ok() and not STOP.is_set():
             try:
                 executor.spin_until_future_complete(never, timeout_sec=0.1)
@@ -184,6 +200,7 @@ def spin_events(node: Node) -> None:
                     raise
                 break
     finally:
+        _SPINNING.remove(never)
         executor.shutdown()
 
 
