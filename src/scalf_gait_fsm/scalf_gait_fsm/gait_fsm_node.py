@@ -4,7 +4,8 @@ For every sim tick k for which /torso_state (the estimate; ready) and /foot_cont
 arrived it steps the FSM and
 publishes /gait_state stamped t_k. It is off the lockstep critical path: the VMC uses this
 message at tick k+1. /gait_request and /cmd_vel are taken as the newest received; invalid
-values are rejected with one warning per kind (the FSM keeps the last valid command).
+values are rejected with one warning per kind (NaN, inf, unknown gait; the FSM keeps the last
+valid command). A command beyond every gait's limits is clamped with one warning.
 """
 
 from __future__ import annotations
@@ -18,7 +19,8 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from scalf_description.ros_params import (
     ConfigError, P, declare_all, declare_dataclass, run_node, share_file, spin_events,
     stamp_to_ns)
-from scalf_gait_fsm.gait_core import GaitFsm, GaitFsmConfig, GaitRequest as Req, OdomState
+from scalf_gait_fsm.gait_core import (
+    Gait, GaitFsm, GaitFsmConfig, GaitRequest as Req, OdomState)
 from scalf_msgs.msg import FootContacts, GaitRequest, GaitState, TorsoState
 
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)  # see sim_node.py
@@ -39,6 +41,11 @@ def odom_state(ts: TorsoState, terrain: float | None = None, feet_body=None) -> 
                      lin_vel=(v.x, v.y, v.z),
                      ang_vel=(float(w[0]), float(w[1]), float(w[2])),
                      terrain_inclination=terrain, feet_body=feet_body)
+
+
+def _fmt(cmd: tuple[float, float, float]) -> str:
+    """(vx, vy, wz) for a log line."""
+    return "(" + ", ".join(f"{v:g}" for v in cmd) + ")"
 
 
 def fill_gait_state(msg: GaitState, gs) -> GaitState:
@@ -71,6 +78,12 @@ class GaitFsmNode(Node):
             self.core = GaitFsm(cfg)
         except ValueError as exc:
             raise ConfigError(f"gait FSM configuration: {exc}") from None
+        # The widest (vx_min, vx_max, vy_max, wz_max) over the gaits: a command beyond it is
+        # no gait's, and is clamped with one warning (within it the FSM clamps silently to
+        # the active gait: an auto-mode command above the trot limit is normal).
+        lims = [cfg.limits(g) for g in (Gait.TROT, Gait.FLYING_TROT)]
+        self.envelope = (min(x[0] for x in lims), max(x[1] for x in lims),
+                         max(x[2] for x in lims), max(x[3] for x in lims))
         self.request: Req | None = None
         self.cmd: tuple[float, float, float] | None = None
         self.odom: dict[int, TorsoState] = {}
@@ -102,9 +115,20 @@ class GaitFsmNode(Node):
 
     def _on_cmd(self, msg: Twist) -> None:
         cmd = (msg.linear.x, msg.linear.y, msg.angular.z)
-        if not all(math.isfinite(v) for v in cmd):
-            self._warn_once("nan", "/cmd_vel with NaN/inf rejected: keeping the last command")
+        if any(math.isnan(v) for v in cmd):
+            self._warn_once("nan", f"/cmd_vel {_fmt(cmd)} with NaN rejected: keeping the last "
+                            "valid command (reported once)")
             return
+        if any(math.isinf(v) for v in cmd):
+            self._warn_once("inf", f"/cmd_vel {_fmt(cmd)} with inf rejected: keeping the last "
+                            "valid command (reported once)")
+            return
+        vx_lo, vx_hi, vy_max, wz_max = self.envelope
+        if not (vx_lo <= cmd[0] <= vx_hi and abs(cmd[1]) <= vy_max and abs(cmd[2]) <= wz_max):
+            self._warn_once("limits", f"/cmd_vel {_fmt(cmd)} is beyond every gait's limits "
+                            f"(vx [{vx_lo:g}, {vx_hi:g}] m/s, |vy| <= {vy_max:g} m/s, |wz| <= "
+                            f"{wz_max:g} rad/s): clamped to the active gait's limits "
+                            "(reported once)")
         self.cmd = cmd
 
     def _on_torso(self, msg: TorsoState) -> None:
