@@ -320,23 +320,31 @@ class SimNode(Node):
                 "time until commands return")
             self._damp_next = now
         if self.damping:
-            # Real-time pacing while damped: catch up on whole control periods.
+            # Real-time pacing while damped: catch up on whole control periods, at most one
+            # watchdog period's worth per call. A sim slower than real time (a loaded
+            # machine) drops the backlog instead of looping here for ever: it must still
+            # serve /joint_commands (to resume) and SIGINT.
             period = self.period_ns * 1e-9
-            while self._damp_next <= now and not self.stopped:
+            burst = int(math.ceil(self.watchdog_period / period)) + 1
+            while self._damp_next <= now and not self.stopped and burst > 0:
                 self._step(self.core.damping_torques(self.p["damping_kd"]))
                 self._damp_next += period
+                burst -= 1
+            if self._damp_next <= now:
+                self._damp_next = now + period
 
     def _on_disturbance(self, msg: WrenchStamped) -> None:
         f, t = msg.wrench.force, msg.wrench.torque
         force = np.array([f.x, f.y, f.z])
         torque = np.array([t.x, t.y, t.z])
         if not (np.all(np.isfinite(force)) and np.all(np.isfinite(torque))):
-            self.get_logger().warning("/disturbance with NaN/inf rejected")
+            self._warn_once("dist_nan", "/disturbance with NaN/inf rejected (reported once)")
             return
         if np.linalg.norm(force) > self.p["disturbance_max_force"]:
-            self.get_logger().warning(
-                f"/disturbance of {np.linalg.norm(force):.0f} N exceeds "
-                f"disturbance_max_force={self.p['disturbance_max_force']:.0f} N: rejected")
+            self._warn_once("dist_max",
+                            f"/disturbance of {np.linalg.norm(force):.0f} N exceeds "
+                            f"disturbance_max_force={self.p['disturbance_max_force']:.0f} N: "
+                            "rejected (reported once)")
             return
         start = max(stamp_to_ns(msg.header.stamp), self.tick * self.period_ns)
         self.pending_push.append((start, force, torque))
