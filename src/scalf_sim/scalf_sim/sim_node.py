@@ -10,8 +10,10 @@ It owns time: every control tick k it publishes /clock, /joint_states, /imu, /fo
 In both modes nothing steps before the first command (the current tick is re-sent every
 `resend_period` so late joiners see it). After that, if commands stop for longer than
 `command_timeout` (wall time), the sim applies joint damping (tau = -kd * qd), logs an error
-once, and keeps stepping in real time and publishing; a command for the current tick resumes
-normal operation. /disturbance (WrenchStamped, world frame) pushes the torso for
+once, and keeps stepping in real time (as fast as it can when it cannot keep up: the backlog
+is dropped, so commands and signals are still served) and publishing; a command for the
+current tick, or while damped one at most `resume_window` (sim) older, resumes normal
+operation. /disturbance (WrenchStamped, world frame) pushes the torso for
 `disturbance_duration` seconds, starting at its header stamp if that lies in the future.
 
 In realtime mode the sim counts met and missed control deadlines (`realtime_stats`) and
@@ -62,6 +64,8 @@ PARAMS = [
     P("mode", "lockstep", "lockstep | realtime", read_only=True),
     P("command_timeout", 0.5, "wall time without commands before damping [s]", 0.01, 60.0),
     P("resend_period", 0.2, "re-send the current tick while waiting [s]", 0.01, 10.0),
+    P("resume_window", 0.5, "while damped, a command this much older than the current tick "
+      "resumes [s, sim]", 0.0, 10.0),
     P("damping_kd", 80.0, "joint damping gain of the safe behaviour [N m s/rad]", 0.0, 2000.0),
     P("disturbance_duration", 0.2, "duration of one /disturbance push [s]", 0.001, 10.0),
     P("disturbance_max_force", 20000.0, "largest accepted push force [N]", 0.0, 1.0e6),
@@ -152,8 +156,8 @@ class SimNode(Node):
         self.create_subscription(WrenchStamped, "/disturbance", self._on_disturbance, RELIABLE)
         self.create_service(Trigger, "/sim/release_pendulum", self._on_release)
         self._alloc_msgs()
-        self.watchdog = self.create_timer(min(0.02, self.p["command_timeout"] / 4),
-                                          self._on_watchdog)
+        self.watchdog_period = min(0.02, self.p["command_timeout"] / 4)
+        self.watchdog = self.create_timer(self.watchdog_period, self._on_watchdog)
         if not self.lockstep:
             self.create_timer(self.period_ns * 1e-9, self._on_realtime_tick)
             self.deadlines = DeadlineMonitor(self.period_ns)
@@ -281,8 +285,12 @@ class SimNode(Node):
             return
         stamp = stamp_to_ns(msg.header.stamp)
         now_ns = self.tick * self.period_ns
-        if self.lockstep and stamp != now_ns:
-            return  # a stale or early command: wait for the one of the current tick
+        if self.lockstep and stamp != now_ns and not (
+                self.damping and now_ns - self.p["resume_window"] * 1e9 <= stamp < now_ns):
+            # A stale or early command: wait for the one of the current tick. While damped
+            # the sim steps in real time and a returning controller is always a few ticks
+            # behind, so a recent one resumes lockstep (applied to the current tick).
+            return
         self.last_cmd_wall = time.monotonic()
         self.cmd_stamp = stamp
         if self.deadlines is not None:
