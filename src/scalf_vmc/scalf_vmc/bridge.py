@@ -50,6 +50,11 @@ class StandSupervisor:
 
     The VMC needs a torso estimate; before the first ground contact there is none, so the
     legs are held at the stand pose (a 2 cm spawn drop lands on them).
+
+    `start_ramp` turns it into a stand-up: the PD set-point moves from the current joint
+    angles to the home pose along a cosine over `duration` (measured: a step to the home
+    pose from the folded legs of a collapsed robot throws the 300 kg torso 1.5 m up; a 1 s
+    ramp lifts it to the stand without overshoot).
     """
 
     def __init__(self, robot: RobotParams, kp: float = 3000.0, kd: float = 80.0) -> None:
@@ -58,10 +63,33 @@ class StandSupervisor:
         self.kp, self.kd = kp, kd
         self._tau = np.zeros(12)
         self._clamped = np.zeros(12, dtype=bool)
+        self._start = self.home.copy()
+        self._duration = 0.0
+        self._elapsed = 0.0
 
-    def hold(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """PD torques toward the home pose, clamped to the torque limits."""
-        np.multiply(self.kp, self.home - q, out=self._tau)
+    @property
+    def ramping(self) -> bool:
+        """True while a stand-up ramp runs."""
+        return self._elapsed < self._duration
+
+    def start_ramp(self, q: np.ndarray, duration: float) -> None:
+        """Stand up from the joint angles `q` over `duration` [s] of `hold` dt."""
+        self._start = np.array(q, dtype=float)
+        self._duration, self._elapsed = float(duration), 0.0
+
+    def stop_ramp(self) -> None:
+        """End a running ramp (the set-point is the home pose again)."""
+        self._duration = self._elapsed = 0.0
+
+    def hold(self, q: np.ndarray, qd: np.ndarray, dt: float = 0.0) -> np.ndarray:
+        """PD torques toward the home pose (or the ramp's set-point), clamped to the torque
+        limits; `dt` [s] advances a running ramp."""
+        target = self.home
+        if self.ramping:
+            self._elapsed = min(self._elapsed + dt, self._duration)
+            s = 0.5 - 0.5 * np.cos(np.pi * self._elapsed / self._duration)
+            target = self._start + s * (self.home - self._start)
+        np.multiply(self.kp, target - q, out=self._tau)
         self._tau -= self.kd * np.asarray(qd)
         clamp_torques(self._tau, self.limits, self._clamped)
         return self._tau.copy()

@@ -8,12 +8,25 @@ publishes /joint_commands with the same stamp (the sim's lockstep waits for it),
 Gait inputs come from the previous tick: /gait_state (stance mask, gain ramps) and
 /leg_targets (swing foot targets, torso targets). With no gait FSM or planner running the VMC
 holds a stand. Once a source has been seen, lockstep determinism requires its message of
-tick k-1 before tick k is computed; the VMC waits for it at most `input_wait` (wall). A source
+tick k-1 before tick k is computed; the VMC waits for it at most `input_wait` (wall), and
+after such a wait no longer waits for that source until it has caught up again. A source
 whose newest message is older than `input_timeout` (sim time) is stale: the VMC says so once
-and holds a stand with all four feet in stance; it never keeps walking blind.
+and holds a stand with all four feet in stance; it never keeps walking blind. It follows the
+source again once its age is below half of `input_timeout`, and says so.
 
 Before the estimator is ready (no ground contact yet) the legs are held at the stand pose by
-a joint PD (`StandSupervisor`).
+a joint PD (`StandSupervisor`). Once /torso_state has been seen, a tick whose /joint_states
+has waited `torso_state_wait` (wall) for its /torso_state means the estimator is gone: the VMC
+says so once and answers every /joint_states with a joint PD stand (ramped over
+`standup_time`), so the sim keeps getting commands; the first /torso_state ends that.
+
+Joining a running graph (the estimate is ready at the VMC's first tick: a restart) the VMC
+stands up with the joint PD, its set-point ramped from the current pose to the stand over
+`standup_time` (sim), then holds a four-foot stand with the QP until /gait_state reports
+STAND: a restarted controller never starts walking on its own.
+
+Test hook: `test_qp_fail_ticks` > 0 treats that many QP solves from sim time
+`test_qp_fail_at` as failed (`ForceDistributionQP.fail_next`), to exercise the fallback.
 """
 
 from __future__ import annotations
@@ -50,6 +63,15 @@ NODE_PARAMS = [
     P("prestart_kd", 80.0, "joint PD hold before the estimator is ready [N m s/rad]", 0.0,
       1.0e4),
     P("base_frame", "base_link", "torso frame id (REP-105)", read_only=True),
+    P("torso_state_wait", 0.4, "longest wall wait for a tick's /torso_state before the "
+      "estimator counts as gone (joint PD stand; keep it below the sim's command_timeout) "
+      "[s]", 0.01, 10.0),
+    P("standup_time", 1.0, "joint PD stand-up ramp from the current pose [s, sim]", 0.0,
+      10.0),
+    P("test_qp_fail_at", 0.0, "TEST HOOK: sim time of the first forced QP failure [s]", 0.0,
+      1.0e6, read_only=True),
+    P("test_qp_fail_ticks", 0, "TEST HOOK: QP solves treated as failed, 0 = off [-]", 0,
+      1_000_000, read_only=True),
 ]
 _STATUS = {"solved": ForceDistribution.STATUS_SOLVED,
            "no_stance": ForceDistribution.STATUS_NO_STANCE}
@@ -81,6 +103,16 @@ class VmcNode(Node):
         self.waiting_since: float | None = None
         self.last_ns = -1
         self.stale_reported: set[str] = set()
+        self.lagging: set[str] = set()      # gait sources not waited for until they catch up
+        self.lag_reported: set[str] = set()
+        self.seen_ts = False
+        self.ts_lost = False                # the estimator is gone: joint PD stand
+        self.lost_ramp = False              # the running stand-up ramp is the lost mode's
+        self.js_wait_since: float | None = None
+        self.joined: bool | None = None     # decided at the first tick
+        self.gait_hold = False              # hold a stand until /gait_state reports STAND
+        self.qp_fail_ns = (int(round(self.p["test_qp_fail_at"] * 1e9))
+                           if self.p["test_qp_fail_ticks"] > 0 else None)
         self.leg_targets = LegTargets(position=np.zeros((4, 3)), velocity=np.zeros((4, 3)))
         self.torso_targets = TorsoTargets()
         self.cmd = JointState()
@@ -94,8 +126,7 @@ class VmcNode(Node):
         self.pub_fd = self.create_publisher(ForceDistribution, "/force_distribution", RELIABLE)
         self.create_subscription(JointState, "/joint_states",
                                  lambda m: self._on(self.js, m), RELIABLE)
-        self.create_subscription(TorsoState, "/torso_state",
-                                 lambda m: self._on(self.ts, m), RELIABLE)
+        self.create_subscription(TorsoState, "/torso_state", self._on_torso, RELIABLE)
         self.create_subscription(GaitState, "/gait_state", self._on_gait, RELIABLE)
         self.create_subscription(LegTargetsMsg, "/leg_targets", self._on_targets, RELIABLE)
         self.create_timer(0.02, self._on_wait_timer)
@@ -109,6 +140,19 @@ class VmcNode(Node):
         self.targets, self.seen_targets = msg, True
         self._try_compute()
 
+    def _on_torso(self, msg: TorsoState) -> None:
+        self.seen_ts = True
+        if self.ts_lost:
+            # Any /torso_state, even of a tick already answered, says the estimator is back:
+            # wait for it again from the next tick on. A ready estimate takes over at once
+            # (a late estimator is no reason to stop a trot for a whole ramp).
+            self.ts_lost = False
+            if self.lost_ramp:
+                self.lost_ramp = False
+                self.supervisor.stop_ramp()
+            self.get_logger().info("/torso_state is back: leaving the joint PD stand")
+        self._on(self.ts, msg)
+
     def _on(self, buf: dict, msg) -> None:
         ns = stamp_to_ns(msg.header.stamp)
         if ns <= self.last_ns:
@@ -117,8 +161,9 @@ class VmcNode(Node):
         self._try_compute()
 
     def _ready_tick(self) -> int | None:
-        """The newest tick whose sensor-side inputs are complete, or None."""
-        for ns in sorted(self.js):
+        """The newest tick whose sensor-side inputs are complete, or None (in lockstep
+        there is only one; a VMC behind a sim stepping in real time skips to the newest)."""
+        for ns in sorted(self.js, reverse=True):
             if ns in self.ts:
                 return ns
         return None
@@ -127,22 +172,43 @@ class VmcNode(Node):
         """True when every seen gait source has delivered tick k-1 (or is stale)."""
         if not self.p["lockstep_inputs"]:
             return True
-        prev = ns - self.period_ns
-        for seen, msg in ((self.seen_gait, self.gait), (self.seen_targets, self.targets)):
-            if seen and stamp_to_ns(msg.header.stamp) < prev:
-                if self._stale(msg, ns):
-                    continue
-                return False
-        return True
+        current = True
+        for topic, msg in self._behind(ns):
+            if topic not in self.lagging and not self._stale(topic, msg, ns):
+                current = False
+        return current
 
-    def _stale(self, msg, ns: int) -> bool:
-        return msg is not None and (ns - stamp_to_ns(msg.header.stamp)) > \
-            self.p["input_timeout"] * 1e9
+    def _behind(self, ns: int) -> list[tuple[str, object]]:
+        """Seen gait sources whose newest message is older than tick k-1 (the others have
+        caught up: they are waited for again)."""
+        prev = ns - self.period_ns
+        out = []
+        for topic, seen, msg in (("/gait_state", self.seen_gait, self.gait),
+                                 ("/leg_targets", self.seen_targets, self.targets)):
+            if not seen:
+                continue
+            if stamp_to_ns(msg.header.stamp) >= prev:
+                self.lagging.discard(topic)
+            else:
+                out.append((topic, msg))
+        return out
+
+    def _stale(self, topic: str, msg, ns: int) -> bool:
+        """Older than input_timeout; once stale, until younger than half of it."""
+        if msg is None:
+            return False
+        limit = self.p["input_timeout"] * (0.5 if topic in self.stale_reported else 1.0)
+        return (ns - stamp_to_ns(msg.header.stamp)) > limit * 1e9
 
     def _try_compute(self, force: bool = False) -> None:
         ns = self._ready_tick()
         if ns is None:
+            if self.ts_lost and self.js:
+                self._hold_tick(max(self.js))
+            elif self.js and self.seen_ts and self.js_wait_since is None:
+                self.js_wait_since = time.monotonic()
             return
+        self.js_wait_since = None
         if not force and not self._gait_inputs_current(ns):
             if self.waiting_since is None:
                 self.waiting_since = time.monotonic()
@@ -151,9 +217,31 @@ class VmcNode(Node):
         self._compute(ns)
 
     def _on_wait_timer(self) -> None:
-        if self.waiting_since is not None and \
-                time.monotonic() - self.waiting_since > self.p["input_wait"]:
+        now = time.monotonic()
+        if self.waiting_since is not None and now - self.waiting_since > self.p["input_wait"]:
+            ns = self._ready_tick()
+            for topic, _ in self._behind(ns) if ns is not None else []:
+                self.lagging.add(topic)
+                if topic not in self.lag_reported:
+                    self.lag_reported.add(topic)
+                    self.get_logger().warning(
+                        f"waited input_wait={self.p['input_wait']} s (wall) for {topic} of "
+                        "the previous tick: not waiting for it until it catches up "
+                        "(reported once)")
             self._try_compute(force=True)
+        if self.js_wait_since is not None and not self.ts_lost and \
+                now - self.js_wait_since > self.p["torso_state_wait"]:
+            self.ts_lost = True
+            self.js_wait_since = None
+            self.get_logger().error(
+                f"no /torso_state for {self.p['torso_state_wait']} s (wall): the estimator is "
+                "gone; holding a stand with the joint PD until it is back")
+            if self.js:
+                q_now = self._joint_arrays(self.js[max(self.js)])
+                if q_now is not None and not self.supervisor.ramping:
+                    self.supervisor.start_ramp(q_now[0], self.p["standup_time"])
+                    self.lost_ramp = True
+                self._hold_tick(max(self.js))
 
     # ------------------------------------------------------------------ compute
     def _joint_arrays(self, js: JointState) -> tuple[np.ndarray, np.ndarray] | None:
@@ -171,22 +259,29 @@ class VmcNode(Node):
 
     def _gait_view(self, ns: int) -> tuple[tuple[bool, ...], LegTargets | None,
                                            TorsoTargets | None]:
-        """Stance mask and targets from the gait inputs, or a stand if missing/stale."""
+        """Stance mask and targets from the gait inputs, or a stand if missing/stale (or
+        after joining a running graph, until /gait_state reports STAND)."""
         stance: tuple[bool, ...] = (True,) * 4
         legs: LegTargets | None = None
         torso: TorsoTargets | None = None
         if self.gait is not None:
-            if self._stale(self.gait, ns):
+            if self._stale("/gait_state", self.gait, ns):
                 self._report_stale("/gait_state")
             else:
-                self.stale_reported.discard("/gait_state")
+                self._report_fresh("/gait_state")
                 stance = tuple(bool(s) for s in self.gait.stance)
+                if self.gait_hold and self.gait.gait == GaitState.STAND and \
+                        not self.gait.transition_in_progress:
+                    self.gait_hold = False
+                    self.get_logger().info("/gait_state reports STAND: following the gait")
+        if self.gait_hold:
+            return (True,) * 4, None, None
         if self.targets is not None:
-            if self._stale(self.targets, ns):
+            if self._stale("/leg_targets", self.targets, ns):
                 self._report_stale("/leg_targets")
                 stance = (True,) * 4
             else:
-                self.stale_reported.discard("/leg_targets")
+                self._report_fresh("/leg_targets")
                 m = self.targets
                 lt = self.leg_targets
                 for i in range(4):
@@ -211,6 +306,25 @@ class VmcNode(Node):
             self.get_logger().error(f"{topic} is stale (older than input_timeout="
                                     f"{self.p['input_timeout']} s): holding a stand")
 
+    def _report_fresh(self, topic: str) -> None:
+        if topic in self.stale_reported:
+            self.stale_reported.discard(topic)
+            self.get_logger().info(f"{topic} is current again: following it")
+
+    def _hold_tick(self, ns: int) -> None:
+        """Answer tick `ns` without an estimate: the joint PD stand (the estimator is gone)."""
+        js = self.js.pop(ns)
+        for k in [k for k in self.js if k < ns]:
+            del self.js[k]
+        dt = (ns - self.last_ns) * 1e-9 if self.last_ns >= 0 else 0.0
+        self.last_ns = ns
+        arrays = self._joint_arrays(js)
+        if arrays is None:
+            return
+        self.cmd.header.stamp = js.header.stamp
+        self.cmd.effort = self.supervisor.hold(arrays[0], arrays[1], dt).tolist()
+        self.pub_cmd.publish(self.cmd)
+
     def _compute(self, ns: int) -> None:
         js, ts = self.js.pop(ns), self.ts.pop(ns)
         for buf in (self.js, self.ts):
@@ -223,8 +337,22 @@ class VmcNode(Node):
             return
         q, qd = arrays
         report = None
-        if not ts.ready:
-            tau = self.supervisor.hold(q, qd)
+        if self.joined is None:
+            self.joined = bool(ts.ready)
+            if self.joined:
+                self.gait_hold = True
+                self.supervisor.start_ramp(q, self.p["standup_time"])
+                self.get_logger().warning(
+                    "joined a running graph (the estimate is ready at the first tick): "
+                    f"standing up over {self.p['standup_time']} s with the joint PD, then "
+                    "holding a stand until /gait_state reports STAND")
+        if self.qp_fail_ns is not None and ns >= self.qp_fail_ns:
+            self.qp_fail_ns = None
+            self.core.qp.fail_next(self.p["test_qp_fail_ticks"])
+            self.get_logger().warning(
+                f"TEST HOOK: the next {self.p['test_qp_fail_ticks']} QP solves fail")
+        if not ts.ready or self.supervisor.ramping:
+            tau = self.supervisor.hold(q, qd, dt)
         else:
             o, v = ts.orientation, ts.velocity_body
             state = torso_state_from_estimate(
