@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Iterator, Mapping, Sequence
 
 import mujoco
@@ -153,12 +154,16 @@ class SimCore:
         spawn: str = "stand",
         spawn_drop: float = 0.02,
         contact_threshold: float = 1.0,
+        model_file: str | None = None,
     ) -> None:
         """world: one of mjcf.WORLDS; world_params: keyword parameters of that world;
         physics_dt: MuJoCo timestep [s]; control_dt: one step_control() [s], an integer
         multiple of physics_dt; spawn: 'stand' (home pose) or 'crouch'; spawn_drop: height
         of the feet above the ground at reset [m]; contact_threshold: |force| above which a
-        foot counts as in contact [N]."""
+        foot counts as in contact [N]; model_file: an MJCF scene file loaded instead of the
+        generated world (it must name the joints, actuators, sites and sensors of
+        mjcf.build_robot_xml; FileNotFoundError if missing, ValueError if MuJoCo rejects it,
+        RuntimeError if a name is missing)."""
         if not (math.isfinite(physics_dt) and physics_dt > 0.0):
             raise ValueError(f"physics_dt must be > 0, got {physics_dt}")
         if not (math.isfinite(control_dt) and control_dt > 0.0):
@@ -185,8 +190,13 @@ class SimCore:
         self.contact_threshold = float(contact_threshold)
         self.kinematics = LegKinematics(self.params)
 
-        xml = mjcf.build_world(world, self.params, **self.world_params)
-        self.model = mujoco.MjModel.from_xml_string(xml, mjcf.robot_assets(self.params))
+        if model_file:
+            if not Path(model_file).is_file():
+                raise FileNotFoundError(f"MJCF file not found: {model_file}")
+            self.model = mujoco.MjModel.from_xml_path(str(model_file))
+        else:
+            xml = mjcf.build_world(world, self.params, **self.world_params)
+            self.model = mujoco.MjModel.from_xml_string(xml, mjcf.robot_assets(self.params))
         self.model.opt.timestep = self.physics_dt
         self.data = mujoco.MjData(self.model)
         self._index()

@@ -49,6 +49,8 @@ from scalf_sim.sim_core import SimCore
 PARAMS = [
     robot_params_param(),
     P("world", "flat", "world: flat, slope, rough, pendulum, block", read_only=True),
+    P("model_file", "", "MJCF scene file to load instead of the generated world (names as "
+      "in scalf3.xml), empty = generated [path]", read_only=True),
     P("slope_deg", 30.0, "slope world: inclination [deg]", 0.0, 45.0, read_only=True),
     P("friction", 0.8, "slope/rough world: ground friction coefficient [-]", 0.05, 2.0,
       read_only=True),
@@ -123,9 +125,11 @@ class SimNode(Node):
                            "accel_bias": self.p["imu_accel_bias"],
                            "quat_std": self.p["imu_orientation_noise"]},
                 seed=self.p["seed"], spawn=self.p["spawn"],
-                spawn_drop=self.p["spawn_drop"])
-        except (ValueError, OSError, TypeError) as exc:
-            raise ConfigError(f"world '{self.p['world']}': {exc}") from None
+                spawn_drop=self.p["spawn_drop"], model_file=self.p["model_file"] or None)
+        except (ValueError, OSError, TypeError, RuntimeError) as exc:
+            what = (f"MJCF file '{self.p['model_file']}'" if self.p["model_file"]
+                    else f"world '{self.p['world']}'")
+            raise ConfigError(f"{what}: {exc}") from None
         self.period_ns = int(round(1e9 / self.p["control_rate"]))
         self.tick = 0
         self.lockstep = self.p["mode"] == "lockstep"
@@ -167,8 +171,10 @@ class SimNode(Node):
         if self.p["viewer"]:
             self._open_viewer()
         self.get_logger().info(
-            f"world '{self.p['world']}', {self.p['mode']}, physics {self.p['physics_rate']:.0f}"
-            f" Hz, control {self.p['control_rate']:.0f} Hz; waiting for the first command")
+            f"{'MJCF' if self.p['model_file'] else 'world'} "
+            f"'{self.p['model_file'] or self.p['world']}', {self.p['mode']}, physics "
+            f"{self.p['physics_rate']:.0f} Hz, control {self.p['control_rate']:.0f} Hz; "
+            "waiting for the first command")
         self._publish()
 
     # ----------------------------------------------------------------- messages
