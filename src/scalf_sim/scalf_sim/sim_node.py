@@ -16,6 +16,13 @@ current tick, or while damped one at most `resume_window` (sim) older, resumes n
 operation. /disturbance (WrenchStamped, world frame) pushes the torso for
 `disturbance_duration` seconds, starting at its header stamp if that lies in the future.
 
+Fault injection (tests, docs/robustness.md), from sim time `fault_start`, seeded by `seed`
+(its own generator: the sensor noise does not change): `fault_imu_dropout_prob` publishes a
+tick's IMU sample with NaN readings (a sample the driver lost) with that probability;
+`fault_contact_foot` (0-3 = RF LF RH LH) gets a `fault_contact_mode` `stuck` sensor (flag and
+force frozen at the first loaded reading: it reports stance through every swing) or a `noisy`
+flag (inverted with probability `fault_contact_prob` per tick; the force stays true).
+
 In realtime mode the sim counts met and missed control deadlines (`realtime_stats`) and
 publishes the cumulative counters every `realtime_stats_period` on /sim/realtime_stats
 (diagnostic_msgs/DiagnosticStatus); the totals are logged at shutdown. `viewer:=true` opens
@@ -79,6 +86,16 @@ PARAMS = [
     P("spawn", "stand", "spawn pose: stand (home pose) or crouch", read_only=True),
     P("spawn_drop", 0.02, "spawn height above the stand pose [m]", 0.0, 1.0, read_only=True),
     P("seed", 0, "random seed of the sensor noise [-]", 0, 2**31 - 1, read_only=True),
+    P("fault_start", 0.0, "fault injection: sim time the faults begin [s]", 0.0, 1.0e6,
+      read_only=True),
+    P("fault_imu_dropout_prob", 0.0, "fault injection: probability of a NaN IMU sample per "
+      "tick [-]", 0.0, 1.0, read_only=True),
+    P("fault_contact_foot", -1, "fault injection: foot with a faulty contact sensor, "
+      "0-3 = RF LF RH LH, -1 = none [-]", -1, 3, read_only=True),
+    P("fault_contact_mode", "stuck", "fault injection: stuck (frozen loaded reading) or "
+      "noisy (flag inverted at random)", read_only=True),
+    P("fault_contact_prob", 0.1, "fault injection: noisy flag inversion probability per "
+      "tick [-]", 0.0, 1.0, read_only=True),
     P("odom_frame", "odom", "world frame id (REP-105)", read_only=True),
     P("base_frame", "base_link", "torso frame id (REP-105)", read_only=True),
     P("imu_frame", "imu_link", "IMU frame id", read_only=True),
@@ -104,6 +121,9 @@ class SimNode(Node):
         if self.p["mode"] not in ("lockstep", "realtime"):
             raise ConfigError(f"parameter 'mode' must be lockstep or realtime, "
                               f"got '{self.p['mode']}'")
+        if self.p["fault_contact_mode"] not in ("stuck", "noisy"):
+            raise ConfigError("parameter 'fault_contact_mode' must be stuck or noisy, got "
+                              f"'{self.p['fault_contact_mode']}'")
         robot = load_robot(self.p["robot_params_file"])
         world_params = {"flat": {}, "block": {},
                         "slope": {"slope_deg": self.p["slope_deg"],
@@ -149,6 +169,12 @@ class SimNode(Node):
         self.viewer = None
         self.viewer_threads: list = []
         self.viewer_next = 0.0
+        self.fault_rng = np.random.default_rng(self.p["seed"] + 7919)
+        self.fault_start_ns = int(round(self.p["fault_start"] * 1e9))
+        self.stuck: tuple[bool, np.ndarray] | None = None
+        self.fault_draw = (-1, 1.0, 1.0)  # (tick, IMU draw, contact draw)
+        self.faults_on = (self.p["fault_imu_dropout_prob"] > 0.0
+                          or self.p["fault_contact_foot"] >= 0)
 
         self.pub_clock = self.create_publisher(Clock, "/clock", RELIABLE)
         self.pub_js = self.create_publisher(JointState, "/joint_states", RELIABLE)
@@ -213,6 +239,15 @@ class SimNode(Node):
         self.m_js.velocity = qd.tolist()
         self.m_js.effort = eff.tolist()
         quat, gyro, acc = self.core.imu()
+        flags, forces = self.core.foot_contacts()
+        if self.faults_on and t_ns >= self.fault_start_ns:
+            if self.fault_draw[0] != t_ns:  # one draw per tick (tick 0 may be re-sent)
+                self.fault_draw = (t_ns, self.fault_rng.random(), self.fault_rng.random())
+            if self.fault_draw[1] < self.p["fault_imu_dropout_prob"]:
+                quat, gyro, acc = (np.full(4, np.nan), np.full(3, np.nan),
+                                   np.full(3, np.nan))
+            flags, forces = self._contact_fault(np.array(flags, dtype=bool),
+                                                np.array(forces, dtype=float))
         im = self.m_imu
         ns_to_stamp(t_ns, im.header.stamp)
         im.orientation.w, im.orientation.x, im.orientation.y, im.orientation.z = (
@@ -220,7 +255,6 @@ class SimNode(Node):
         av, la = im.angular_velocity, im.linear_acceleration
         av.x, av.y, av.z = float(gyro[0]), float(gyro[1]), float(gyro[2])
         la.x, la.y, la.z = float(acc[0]), float(acc[1]), float(acc[2])
-        flags, forces = self.core.foot_contacts()
         ns_to_stamp(t_ns, self.m_fc.header.stamp)
         self.m_fc.contact = [bool(f) for f in flags]
         for i in range(4):
@@ -245,6 +279,24 @@ class SimNode(Node):
         self.pub_range.publish(self.m_range)
         if self.deadlines is not None:
             self.deadlines.published(t_ns, time.monotonic())
+
+    def _contact_fault(self, flags: np.ndarray,
+                       forces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The injected contact-sensor fault of `fault_contact_foot` (see the module doc)."""
+        i = self.p["fault_contact_foot"]
+        if i < 0:
+            return flags, forces
+        if self.p["fault_contact_mode"] == "noisy":
+            if self.fault_draw[2] < self.p["fault_contact_prob"]:
+                flags[i] = not flags[i]
+            return flags, forces
+        if self.stuck is None and flags[i]:
+            self.stuck = (True, forces[i].copy())
+            self.get_logger().warning(f"fault injection: contact sensor of foot {i} stuck at "
+                                      f"{forces[i][2]:.0f} N from now on")
+        if self.stuck is not None:
+            flags[i], forces[i] = self.stuck
+        return flags, forces
 
     # ----------------------------------------------------------------- stepping
     def _step(self, tau: np.ndarray, cmd_stamp: int | None = None) -> None:
