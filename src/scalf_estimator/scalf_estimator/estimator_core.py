@@ -952,3 +952,23 @@ def contact_trust(force_z4: Any, contact4: Any, f_low: float, f_high: float,
         planned = np.asarray(planned_stance4, dtype=bool)
         np.minimum(trust, np.where(planned, 1.0, swing_trust), out=trust)
     return trust
+
+
+class ContactDebounce:
+    """A contact counts once it has lasted `ticks` consecutive samples.
+
+    A swing foot that scuffs the ground flickers in and out of contact while it moves at
+    ground speed; trusting it as a foothold pulls the velocity estimate toward zero (measured
+    in flying trot at 3.2 m/s: errors up to 2.8 m/s for a few ticks). A real touch-down only
+    starts counting a few ms later. Shared by the node and the in-process harness.
+    """
+
+    def __init__(self, ticks: int) -> None:
+        self.ticks = max(1, int(ticks))
+        self._count = np.zeros(4, dtype=int)
+
+    def update(self, contact4: Any) -> np.ndarray:
+        """Debounced contact flags (4,) bool for this sample."""
+        c = np.asarray(contact4, dtype=bool)
+        self._count = np.where(c, self._count + 1, 0)
+        return self._count >= self.ticks

@@ -23,7 +23,8 @@ from scalf_description.params import JOINT_NAMES
 from scalf_description.ros_params import (
     ConfigError, P, declare_all, declare_dataclass, load_robot, robot_params_param, run_node,
     share_file, spin_events, stamp_to_ns)
-from scalf_estimator.estimator_core import EstimatorConfig, EstimatorCore, contact_trust
+from scalf_estimator.estimator_core import (
+    ContactDebounce, EstimatorConfig, EstimatorCore, contact_trust)
 from scalf_msgs.msg import FootContacts, GaitState, TorsoState
 
 # Deep queues (the sim's are 100 too): off the lockstep path, or on a loaded machine, the
@@ -39,6 +40,8 @@ NODE_PARAMS = [
     # make lockstep runs depend on scheduling; the normal-load trust covers lift-off.
     P("use_gait_state", False, "lower the trust of feet the gait FSM plans in swing"),
     P("swing_contact_trust", 0.3, "trust of a contact the gait plans as swing [-]", 0.0, 1.0),
+    P("contact_debounce_ticks", 3, "a contact counts after this many consecutive ticks [-]",
+      1, 50),
     P("trust_force_low", 30.0, "a contact below this normal load is not trusted [N]", 0.0,
       5000.0),
     P("trust_force_high", 150.0, "full contact trust above this normal load [N]", 0.0,
@@ -59,6 +62,8 @@ class EstimatorNode(Node):
             self.core = EstimatorCore(robot, cfg)
         except ValueError as exc:
             raise ConfigError(f"estimator configuration: {exc}") from None
+        self.debounce = ContactDebounce(self.p["contact_debounce_ticks"])
+        self.odom_ns = -1  # tick of the last published /odom
         self.idx: np.ndarray | None = None
         self.names: list[str] = []
         self.js: dict[int, JointState] = {}
@@ -95,7 +100,7 @@ class EstimatorNode(Node):
             # after this tick was processed would otherwise wait for ever). Consumers drop
             # stamps they already processed, so this changes nothing for them.
             self.pub_ts.publish(self.ts)
-            if self.odom.header.stamp == self.ts.header.stamp:
+            if self.odom_ns == ns:  # only an estimate that was published for this tick
                 self.pub_odom.publish(self.odom)
             return
         if ns <= self.last_ns:
@@ -135,7 +140,7 @@ class EstimatorNode(Node):
                          imu.angular_velocity.z])
         acc = np.array([imu.linear_acceleration.x, imu.linear_acceleration.y,
                         imu.linear_acceleration.z])
-        contact = np.array(fc.contact, dtype=bool)
+        contact = self.debounce.update(fc.contact)
         trust = contact_trust([f.z for f in fc.force], contact, self.p["trust_force_low"],
                               self.p["trust_force_high"], self.planned_stance,
                               self.p["swing_contact_trust"], out=self.trust)
@@ -173,6 +178,7 @@ class EstimatorNode(Node):
         pc = np.zeros(36)
         pc.reshape(6, 6)[:3, :3] = out.position_covariance
         m.pose.covariance = pc.tolist()
+        self.odom_ns = stamp_to_ns(stamp)
         self.pub_odom.publish(m)
 
 

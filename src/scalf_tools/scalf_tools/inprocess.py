@@ -24,7 +24,8 @@ from scalf_description.params import RobotParams, load_robot_params
 from scalf_description.kinematics import LegKinematics
 from scalf_gait_fsm.gait_core import GaitFsm, OdomState, load_gait_fsm_config
 from scalf_planner.planner_core import PlannerCore, load_planner_config
-from scalf_estimator.estimator_core import EstimatorCore, contact_trust, load_estimator_config
+from scalf_estimator.estimator_core import (
+    ContactDebounce, EstimatorCore, contact_trust, load_estimator_config)
 from scalf_sim.sim_core import SimCore
 from scalf_vmc.bridge import (
     StandSupervisor, torso_state_from_estimate, velocity_force_scale)
@@ -70,6 +71,7 @@ class InProcessHarness:
         self.est = EstimatorCore(self.robot, load_estimator_config())
         self.vmc = VmcCore(self.robot, load_vmc_gains())
         self.supervisor = StandSupervisor(self.robot)
+        self.debounce = ContactDebounce(3)
         self.tick_index = 0
         self.pushes: list[tuple[int, np.ndarray, float]] = []
         self.torso_targets: TorsoTargets | None = None
@@ -109,8 +111,9 @@ class InProcessHarness:
         contacts = self.sim.foot_contacts()
         # dt exactly as the nodes compute it from stamps
         dt = self.period_ns * 1e-9 if self.tick_index else 1.0 / self.control_rate
-        trust = contact_trust(contacts.force[:, 2], contacts.contact, 30.0, 150.0)  # node defaults
-        out = self.est.update(t, dt, quat, gyro, acc, q, qd, contacts.contact, trust,
+        contact = self.debounce.update(contacts.contact)  # node defaults: 3 ticks, 30-150 N
+        trust = contact_trust(contacts.force[:, 2], contact, 30.0, 150.0)
+        out = self.est.update(t, dt, quat, gyro, acc, q, qd, contact, trust,
                               imu_stamp=t)
         rep = None
         if out.ready:
