@@ -1,8 +1,9 @@
 # shellcheck shell=bash
 # Source me: `source scripts/env.sh`. Gives a shell with the project venv, the ROS 2 Jazzy
 # environment (native /opt/ros/jazzy when present, else the PyPI wheels in the venv) and the
-# ros2_ws overlay. ROS_DOMAIN_ID is left to you; discovery is limited to localhost unless you
-# set ROS_AUTOMATIC_DISCOVERY_RANGE yourself. Run scripts/setup.sh once first.
+# ros2_ws overlay. ROS_DOMAIN_ID is left to you; discovery is limited to localhost, and Fast DDS
+# listens on 127.0.0.1 only, unless you set ROS_AUTOMATIC_DISCOVERY_RANGE yourself. Run
+# scripts/setup.sh once first.
 # The ROS and colcon set-up files use unset variables: relax `set -u` while sourcing them.
 case $- in *u*) _scalf_nounset=1; set +u ;; *) _scalf_nounset=0 ;; esac
 _scalf_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -36,6 +37,12 @@ if [ -f "$_scalf_root/ros2_ws/install/local_setup.bash" ]; then
   source "$_scalf_root/ros2_ws/install/local_setup.bash"
 fi
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+# The range keeps discovery on this host, but Fast DDS still listens on every interface: its
+# profile here binds UDP to 127.0.0.1 (docs/robustness.md). Not with a range or a profile of
+# your own.
+if [ "$ROS_AUTOMATIC_DISCOVERY_RANGE" = LOCALHOST ] && [ -z "${FASTRTPS_DEFAULT_PROFILES_FILE:-}" ]; then
+  export FASTRTPS_DEFAULT_PROFILES_FILE="$_scalf_root/scripts/fastdds_localhost.xml"
+fi
 # Single-threaded BLAS: the cores multiply tiny matrices, where OpenBLAS threads only cost CPU
 # on 2 cores, and a threaded reduction order makes lockstep runs differ in the last bits.
 export OPENBLAS_NUM_THREADS="${OPENBLAS_NUM_THREADS:-1}"

@@ -72,6 +72,8 @@ class Graph:
         env = dict(os.environ)
         env["ROS_DOMAIN_ID"] = str(self.domain_id)
         env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+        env.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE",
+                       str(ROOT / "scripts" / "fastdds_localhost.xml"))  # as scripts/env.sh
         env["PYTHONUNBUFFERED"] = "1"
         env.setdefault("RCUTILS_COLORIZED_OUTPUT", "0")
         return env
