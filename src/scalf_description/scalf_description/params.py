@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 import yaml
@@ -91,24 +91,39 @@ class RobotParams:
         return p
 
 
-def default_robot_yaml() -> Path:
-    """The installed share/scalf_description/config/robot.yaml if ament_index_python finds
-    it, else the source-tree config/robot.yaml next to this package."""
+def package_config(package: str, filename: str, module_file: str) -> Path:
+    """share/<package>/config/<filename> if ament_index_python finds it installed, else the
+    source tree's config/<filename> next to the package of `module_file` (its __file__).
+    Every package's default config path comes from here."""
     try:
         from ament_index_python.packages import (  # type: ignore[import-not-found]
-            PackageNotFoundError,
             get_package_share_directory,
         )
 
         try:
-            p = Path(get_package_share_directory(_PACKAGE)) / "config" / "robot.yaml"
+            p = Path(get_package_share_directory(package)) / "config" / filename
             if p.is_file():
                 return p
-        except (PackageNotFoundError, OSError, ValueError, LookupError):
+        except Exception:  # noqa: BLE001 - not installed: fall back to the source tree
             pass
     except ImportError:
         pass
-    return Path(__file__).resolve().parents[1] / "config" / "robot.yaml"
+    return Path(module_file).resolve().parents[1] / "config" / filename
+
+
+def joint_order(names: Sequence[str]) -> np.ndarray:
+    """Indices that put a JointState's arrays in JOINT_NAMES order (ValueError if one of the
+    12 joints is missing)."""
+    names = list(names)
+    missing = [j for j in JOINT_NAMES if j not in names]
+    if missing:
+        raise ValueError(f"joints missing: {missing} (need all of {list(JOINT_NAMES)})")
+    return np.array([names.index(j) for j in JOINT_NAMES])
+
+
+def default_robot_yaml() -> Path:
+    """The installed share/scalf_description/config/robot.yaml, else the source tree's."""
+    return package_config(_PACKAGE, "robot.yaml", __file__)
 
 
 class _Reader:

@@ -183,16 +183,10 @@ class EstimatorConfig:
 
 
 def default_config_path() -> Path:
-    """Path of the package's ``config/estimator.yaml`` (source tree or installed share)."""
-    src = Path(__file__).resolve().parents[1] / "config" / "estimator.yaml"
-    if src.exists():
-        return src
-    try:
-        from ament_index_python.packages import get_package_share_directory
+    """Path of the package's ``config/estimator.yaml`` (installed share or source tree)."""
+    from scalf_description.params import package_config
 
-        return Path(get_package_share_directory("scalf_estimator")) / "config" / "estimator.yaml"
-    except Exception:  # noqa: BLE001 - no ament index: fall back to the source path
-        return src
+    return package_config("scalf_estimator", "estimator.yaml", __file__)
 
 
 def load_estimator_config(path: str | Path | None = None) -> EstimatorConfig:

@@ -19,7 +19,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 
-from scalf_description.params import JOINT_NAMES
+from scalf_description.params import JOINT_NAMES, joint_order
 from scalf_description.ros_params import (
     ConfigError, P, declare_all, declare_dataclass, load_robot, robot_params_param, run_node,
     share_file, spin_events, stamp_to_ns)
@@ -113,7 +113,7 @@ class EstimatorNode(Node):
         names = list(js.name)
         if names != self.names:
             try:
-                self.idx = np.array([names.index(j) for j in JOINT_NAMES])
+                self.idx = joint_order(names)
             except ValueError:
                 if "names" not in self.warned:
                     self.warned.add("names")

@@ -319,20 +319,9 @@ class GaitFsmConfig:
 
 def default_config_path() -> Path:
     """share/scalf_gait_fsm/config/gait_fsm.yaml if installed, else the source tree's."""
-    try:
-        from ament_index_python.packages import (  # type: ignore[import-not-found]
-            get_package_share_directory,
-        )
+    from scalf_description.params import package_config
 
-        try:
-            p = Path(get_package_share_directory(_PACKAGE)) / "config" / "gait_fsm.yaml"
-            if p.is_file():
-                return p
-        except Exception:  # noqa: BLE001 - not installed: fall back to the source tree
-            pass
-    except ImportError:
-        pass
-    return Path(__file__).resolve().parents[1] / "config" / "gait_fsm.yaml"
+    return package_config(_PACKAGE, "gait_fsm.yaml", __file__)
 
 
 def load_gait_fsm_config(path: str | Path | None = None) -> GaitFsmConfig:

@@ -12,6 +12,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from scalf_description.params import package_config
 from scalf_gait_fsm.gait_core import Timing, heights_from_velocities
 
 _PACKAGE = "scalf_planner"
@@ -216,20 +217,7 @@ class PlannerConfig:
 
 def default_config_path() -> Path:
     """share/scalf_planner/config/planner.yaml if installed, else the source tree's."""
-    try:
-        from ament_index_python.packages import (  # type: ignore[import-not-found]
-            get_package_share_directory,
-        )
-
-        try:
-            p = Path(get_package_share_directory(_PACKAGE)) / "config" / "planner.yaml"
-            if p.is_file():
-                return p
-        except Exception:  # noqa: BLE001 - not installed: fall back to the source tree
-            pass
-    except ImportError:
-        pass
-    return Path(__file__).resolve().parents[1] / "config" / "planner.yaml"
+    return package_config(_PACKAGE, "planner.yaml", __file__)
 
 
 def load_planner_config(path: str | Path | None = None) -> PlannerConfig:

@@ -15,7 +15,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 from scalf_description.kinematics import LegKinematics
-from scalf_description.params import JOINT_NAMES
+from scalf_description.params import joint_order
 from scalf_description.ros_params import (
     ConfigError, declare_all, declare_dataclass, load_robot, robot_params_param, run_node,
     share_file, spin_events, stamp_to_ns)
@@ -97,7 +97,7 @@ class PlannerNode(Node):
         names = list(js.name)
         if names != self.names:
             try:
-                self.idx = np.array([names.index(j) for j in JOINT_NAMES])
+                self.idx = joint_order(names)
             except ValueError:
                 return None
             self.names = names

@@ -45,7 +45,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState, Range
 from std_srvs.srv import Trigger
 
-from scalf_description.params import JOINT_NAMES
+from scalf_description.params import JOINT_NAMES, joint_order
 from scalf_description.ros_params import (
     ConfigError, P, declare_all, load_robot, ns_to_stamp, robot_params_param, run_node,
     spin_events, stamp_to_ns)
@@ -320,7 +320,7 @@ class SimNode(Node):
         names = list(msg.name)
         if names != self.cmd_names:
             try:
-                self.cmd_index = np.array([names.index(j) for j in JOINT_NAMES])
+                self.cmd_index = joint_order(names)
             except ValueError:
                 self._warn_once("names", f"/joint_commands must name all joints "
                                 f"{list(JOINT_NAMES)}; got {names}: ignored")

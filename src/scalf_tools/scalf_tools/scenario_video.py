@@ -60,7 +60,7 @@ def render_video(sc: Scenario, bag_path: Path, out: Path, fps: int = FPS,
     try:
         import mujoco
 
-        from scalf_description.params import JOINT_NAMES
+        from scalf_description.params import joint_order
         from scalf_sim.sim_core import SimCore
         from scalf_tools.bagio import open_bag
 
@@ -92,7 +92,7 @@ def render_video(sc: Scenario, bag_path: Path, out: Path, fps: int = FPS,
                 continue
             names, q, qd = row
             if idx is None:
-                idx = np.array([names.index(j) for j in JOINT_NAMES])
+                idx = joint_order(names)
             x, y, z, w = gt.quat[k]
             data.qpos[rq:rq + 3] = gt.pos[k]
             data.qpos[rq + 3:rq + 7] = (w, x, y, z)

@@ -27,7 +27,7 @@ import numpy as np
 import yaml
 
 from scalf_description.kinematics import LegKinematics
-from scalf_description.params import RobotParams
+from scalf_description.params import RobotParams, package_config
 from scalf_vmc.interfaces import Attitude, LegTargets, TorsoState, TorsoTargets
 from scalf_vmc.leg_control import (
     GainRamp,
@@ -140,20 +140,7 @@ def _coerce(default: Any, value: Any, what: str) -> Any:
 
 def default_vmc_yaml() -> Path:
     """Installed share/scalf_vmc/config/vmc.yaml if found, else the source-tree file."""
-    try:
-        from ament_index_python.packages import (  # type: ignore[import-not-found]
-            get_package_share_directory,
-        )
-
-        try:
-            p = Path(get_package_share_directory(_PACKAGE)) / "config" / "vmc.yaml"
-            if p.is_file():
-                return p
-        except Exception:  # noqa: BLE001 - any lookup failure: use the source tree
-            pass
-    except ImportError:
-        pass
-    return Path(__file__).resolve().parents[1] / "config" / "vmc.yaml"
+    return package_config(_PACKAGE, "vmc.yaml", __file__)
 
 
 def load_vmc_gains(path: str | Path | None = None) -> VmcGains:

@@ -8,7 +8,9 @@ publishes /joint_commands with the same stamp (the sim's lockstep waits for it),
 Gait inputs come from the previous tick: /gait_state (stance mask, gain ramps) and
 /leg_targets (swing foot targets, torso targets). With no gait FSM or planner running the VMC
 holds a stand. Once a source has been seen, lockstep determinism requires its message of
-tick k-1 before tick k is computed; the VMC waits for it at most `input_wait` (wall), and
+tick k-1 before tick k is computed (with `expect_gait_inputs` also before its first message,
+from the first tick after a ready estimate: the FSM and the planner answer every such tick);
+the VMC waits for it at most `input_wait` (wall), and
 after such a wait no longer waits for that source until it has caught up again. A source
 whose newest message is older than `input_timeout` (sim time) is stale: the VMC says so once
 and holds a stand with all four feet in stance; it never keeps walking blind. It follows the
@@ -39,7 +41,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from scalf_description.params import JOINT_NAMES
+from scalf_description.params import JOINT_NAMES, joint_order
 from scalf_description.ros_params import (
     ConfigError, P, declare_all, declare_nested, load_robot, load_ros_params_section,
     robot_params_param, run_node, share_file, spin_events, stamp_to_ns)
@@ -58,6 +60,8 @@ NODE_PARAMS = [
     P("input_wait", 0.2, "longest wall wait for the previous tick's gait inputs [s]", 0.0,
       10.0),
     P("lockstep_inputs", True, "wait for the previous tick's gait inputs (determinism)"),
+    P("expect_gait_inputs", True, "wait for them from the first tick after a ready estimate, "
+      "not only once seen (determinism of the gait start)"),
     P("prestart_kp", 3000.0, "joint PD hold before the estimator is ready [N m/rad]", 0.0,
       1.0e5),
     P("prestart_kd", 80.0, "joint PD hold before the estimator is ready [N m s/rad]", 0.0,
@@ -106,6 +110,7 @@ class VmcNode(Node):
         self.lagging: set[str] = set()      # gait sources not waited for until they catch up
         self.lag_reported: set[str] = set()
         self.seen_ts = False
+        self.prev_ready = False             # the last computed tick had a ready estimate
         self.ts_lost = False                # the estimator is gone: joint PD stand
         self.lost_ramp = False              # the running stand-up ramp is the lost mode's
         self.js_wait_since: float | None = None
@@ -169,7 +174,8 @@ class VmcNode(Node):
         return None
 
     def _gait_inputs_current(self, ns: int) -> bool:
-        """True when every seen gait source has delivered tick k-1 (or is stale)."""
+        """True when every expected gait source has delivered tick k-1 (or is stale, or
+        lagging: not waited for after one input_wait)."""
         if not self.p["lockstep_inputs"]:
             return True
         current = True
@@ -179,13 +185,19 @@ class VmcNode(Node):
         return current
 
     def _behind(self, ns: int) -> list[tuple[str, object]]:
-        """Seen gait sources whose newest message is older than tick k-1 (the others have
-        caught up: they are waited for again)."""
+        """Expected gait sources whose newest message is older than tick k-1 (the others
+        have caught up: they are waited for again). Expected: seen, or (with
+        expect_gait_inputs) not yet seen but tick k-1's estimate was ready, since the FSM
+        and the planner answer every tick with a ready estimate from the first one: waiting
+        for their first message too makes the gait start independent of scheduling."""
         prev = ns - self.period_ns
+        expect = self.p["expect_gait_inputs"] and self.prev_ready
         out = []
         for topic, seen, msg in (("/gait_state", self.seen_gait, self.gait),
                                  ("/leg_targets", self.seen_targets, self.targets)):
             if not seen:
+                if expect:
+                    out.append((topic, None))
                 continue
             if stamp_to_ns(msg.header.stamp) >= prev:
                 self.lagging.discard(topic)
@@ -248,7 +260,7 @@ class VmcNode(Node):
         names = list(js.name)
         if names != self.names:
             try:
-                self.idx = np.array([names.index(j) for j in JOINT_NAMES])
+                self.idx = joint_order(names)
             except ValueError:
                 self.get_logger().error(f"/joint_states lacks joints of {JOINT_NAMES}",
                                         once=True)
@@ -318,6 +330,7 @@ class VmcNode(Node):
             del self.js[k]
         dt = (ns - self.last_ns) * 1e-9 if self.last_ns >= 0 else 0.0
         self.last_ns = ns
+        self.prev_ready = False
         arrays = self._joint_arrays(js)
         if arrays is None:
             return
@@ -332,6 +345,7 @@ class VmcNode(Node):
                 del buf[k]
         dt = (ns - self.last_ns) * 1e-9 if self.last_ns >= 0 else 1.0 / self.p["control_rate"]
         self.last_ns = ns
+        self.prev_ready = bool(ts.ready)
         arrays = self._joint_arrays(js)
         if arrays is None:
             return
