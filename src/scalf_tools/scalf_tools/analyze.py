@@ -39,6 +39,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import struct
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -219,9 +220,17 @@ def _publish_times_by_stamp(bag: Bag, topic: str) -> dict[int, list[int]]:
     """{header stamp (/clock: its value) [ns]: sorted publish_times [ns]} of a topic."""
     out: dict[int, list[int]] = {}
     for m in bag.raw_messages(topic):
-        o = bag.deserialize(m)
-        stamp = (int(o.clock.sec) * 1_000_000_000 + int(o.clock.nanosec)
-                 if topic == "/clock" else _stamp(o))
+        data = m.data
+        if len(data) >= 12 and data[:2] == b"\x00\x01":
+            # Little-endian CDR: the header stamp (and Clock.clock) is the first field, right
+            # after the 4-byte encapsulation header. Reading it in place is 5x faster than a
+            # full deserialization (a 13 s bag: 8 s instead of 50 s to load on this machine).
+            sec, nsec = struct.unpack_from("<iI", data, 4)
+            stamp = sec * 1_000_000_000 + nsec
+        else:
+            o = bag.deserialize(m)
+            stamp = (int(o.clock.sec) * 1_000_000_000 + int(o.clock.nanosec)
+                     if topic == "/clock" else _stamp(o))
         out.setdefault(stamp, []).append(int(m.publish_time or 0))
     for v in out.values():
         v.sort()
