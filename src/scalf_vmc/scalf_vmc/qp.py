@@ -37,13 +37,46 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
-import proxsuite
+
+
+def _load_proxsuite():
+    """ProxSuite's baseline (SSE2) binding, not the AVX2 / AVX-512 one `import proxsuite`
+    picks on a CPU that has them.
+
+    The vectorised builds give results that depend on where the solver's buffers land on
+    the heap (Eigen peels unaligned packets off 16-byte aligned allocations): measured, one
+    QP solved by 60 fresh objects in one process gave 2 distinct bitwise solutions with the
+    AVX2 and the AVX-512 build, 1 with the baseline build, and two lockstep runs of the
+    same trot diverged from the first QP tick. The bindings cannot share a process (nanobind
+    registers the same types), so this loads the baseline one under its own name, unless
+    proxsuite is imported already or the file is missing."""
+    import importlib.util
+    import sys
+
+    if "proxsuite" not in sys.modules:
+        spec = importlib.util.find_spec("proxsuite")
+        origin = Path(spec.origin).parent if spec and spec.origin else None
+        files = sorted(origin.glob("proxsuite_pywrap.*.so")) if origin else []
+        if files:
+            name = "scalf_proxsuite_pywrap"
+            if name in sys.modules:
+                return sys.modules[name]
+            loader_spec = importlib.util.spec_from_file_location("proxsuite_pywrap", files[0])
+            module = importlib.util.module_from_spec(loader_spec)
+            loader_spec.loader.exec_module(module)
+            sys.modules[name] = module
+            return module
+    import proxsuite
+
+    return proxsuite
+
 
 FRAME_YAW = "yaw"
 FRAME_BODY = "body"
-_PQ = proxsuite.proxqp
+_PQ = _load_proxsuite().proxqp
 _SOLVED = _PQ.QPSolverOutput.PROXQP_SOLVED
 _ROWS_PER_FOOT = 5  # 4 pyramid faces + the f_z bounds
 _LO = -np.inf
