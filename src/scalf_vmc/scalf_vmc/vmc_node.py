@@ -57,7 +57,9 @@ NODE_PARAMS = [
     P("control_rate", 500.0, "nominal control rate, for the first dt [Hz]", 50.0, 2000.0),
     P("input_timeout", 0.1, "gait/planner input older than this is stale [s, sim]", 0.004,
       10.0),
-    P("input_wait", 0.2, "longest wall wait for the previous tick's gait inputs [s]", 0.0,
+    # 0.4 s: below the sim's 0.5 s command timeout; 0.2 s timed out in about one of three
+    # lockstep trots with a busy-loop process on the other core (the first planner ticks).
+    P("input_wait", 0.4, "longest wall wait for the previous tick's gait inputs [s]", 0.0,
       10.0),
     P("lockstep_inputs", True, "wait for the previous tick's gait inputs (determinism)"),
     P("expect_gait_inputs", True, "wait for them from the first tick after a ready estimate, "
@@ -101,8 +103,12 @@ class VmcNode(Node):
         self.names: list[str] = []
         self.js: dict[int, JointState] = {}
         self.ts: dict[int, TorsoState] = {}
-        self.gait: GaitState | None = None
+        self.gait: GaitState | None = None          # the ones used for the current tick
         self.targets: LegTargetsMsg | None = None
+        self.gait_buf: dict[int, GaitState] = {}      # received, by stamp
+        self.targets_buf: dict[int, LegTargetsMsg] = {}
+        self.newest_gait: GaitState | None = None
+        self.newest_targets: LegTargetsMsg | None = None
         self.seen_gait = self.seen_targets = False
         self.waiting_since: float | None = None
         self.last_ns = -1
@@ -138,11 +144,13 @@ class VmcNode(Node):
 
     # ------------------------------------------------------------------ inputs
     def _on_gait(self, msg: GaitState) -> None:
-        self.gait, self.seen_gait = msg, True
+        self.seen_gait = True
+        self.newest_gait = self._keep(self.gait_buf, msg, self.newest_gait)
         self._try_compute()
 
     def _on_targets(self, msg: LegTargetsMsg) -> None:
-        self.targets, self.seen_targets = msg, True
+        self.seen_targets = True
+        self.newest_targets = self._keep(self.targets_buf, msg, self.newest_targets)
         self._try_compute()
 
     def _on_torso(self, msg: TorsoState) -> None:
@@ -157,6 +165,27 @@ class VmcNode(Node):
                 self.supervisor.stop_ramp()
             self.get_logger().info("/torso_state is back: leaving the joint PD stand")
         self._on(self.ts, msg)
+
+    @staticmethod
+    def _keep(buf: dict, msg, newest):
+        """Store a gait input by stamp (the last 20); return the newest received."""
+        ns = stamp_to_ns(msg.header.stamp)
+        buf[ns] = msg
+        if len(buf) > 20:
+            del buf[min(buf)]
+        return msg if newest is None or ns >= stamp_to_ns(newest.header.stamp) else newest
+
+    def _pick_gait_inputs(self, ns: int) -> None:
+        """The gait inputs of tick k: the newest of tick k-1 or older. A source can be a
+        tick ahead (the FSM answers tick k while the VMC still waits for another input of
+        k-1): using that one would make the run depend on scheduling."""
+        prev = ns - self.period_ns
+        for name, buf in (("gait", self.gait_buf), ("targets", self.targets_buf)):
+            usable = [k for k in buf if k <= prev]
+            if usable:
+                setattr(self, name, buf[max(usable)])
+                for k in [k for k in usable if k < max(usable)]:
+                    del buf[k]
 
     def _on(self, buf: dict, msg) -> None:
         ns = stamp_to_ns(msg.header.stamp)
@@ -193,8 +222,8 @@ class VmcNode(Node):
         prev = ns - self.period_ns
         expect = self.p["expect_gait_inputs"] and self.prev_ready
         out = []
-        for topic, seen, msg in (("/gait_state", self.seen_gait, self.gait),
-                                 ("/leg_targets", self.seen_targets, self.targets)):
+        for topic, seen, msg in (("/gait_state", self.seen_gait, self.newest_gait),
+                                 ("/leg_targets", self.seen_targets, self.newest_targets)):
             if not seen:
                 if expect:
                     out.append((topic, None))
@@ -276,6 +305,7 @@ class VmcNode(Node):
         stance: tuple[bool, ...] = (True,) * 4
         legs: LegTargets | None = None
         torso: TorsoTargets | None = None
+        self._pick_gait_inputs(ns)
         if self.gait is not None:
             if self._stale("/gait_state", self.gait, ns):
                 self._report_stale("/gait_state")
