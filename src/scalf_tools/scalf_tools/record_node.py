@@ -201,6 +201,11 @@ class Recorder(Node):
                     known.qos = qos
                     self._ws_dirty = True
                 continue
+            if not pubs:
+                # Only subscribers so far (a controller discovered before the publisher):
+                # nothing to record yet, and no offered QoS to copy into the bag; the next
+                # graph poll subscribes once a publisher shows up.
+                continue
             msgtype = types[0]
             try:
                 if record:
