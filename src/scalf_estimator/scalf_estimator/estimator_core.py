@@ -948,6 +948,20 @@ def contact_trust(force_z4: Any, contact4: Any, f_low: float, f_high: float,
     return trust
 
 
+def contact_flag_mismatch(force4: Any, contact4: Any, min_load: float,
+                          full_load: float) -> np.ndarray:
+    """Per foot (4,) bool: the contact flag disagrees with the measured load (a flag with
+    less than `min_load` [N] of normal load, or no flag under more than `full_load`): the
+    sensor is faulty. `force4` is (4, 3) [N]. The trust already needs both (contact_trust),
+    so such a foot is no foothold; this only names the fault (FAULT_CONTACT).
+
+    The sim's flag is |force| > 1 N and friction is at most mu f_z, so a true reading has
+    f_z > 1 / sqrt(1 + mu^2) (0.78 N at mu 0.8) with the flag and f_z <= 1 N without it."""
+    f = np.asarray(force4, dtype=float).reshape(4, 3)
+    c = np.asarray(contact4, dtype=bool).reshape(4)
+    return (c & (f[:, 2] < min_load)) | (~c & (f[:, 2] > full_load))
+
+
 class ContactDebounce:
     """A contact counts once it has lasted `ticks` consecutive samples.
 

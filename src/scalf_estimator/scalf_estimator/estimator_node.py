@@ -9,6 +9,11 @@ in `base_link`) and /torso_state (scalf_msgs/TorsoState), both with the sensors'
 
 Start-up: the filter waits until `min_stance_feet_ready` feet touch the ground; /odom is
 published from then on (`TorsoState.ready` tells).
+
+Faults (TorsoState.faults): the core flags rejected IMU samples, contacts the kinematics
+contradict and slips; the node adds FAULT_CONTACT for a tick whose contact flag disagrees
+with the foot's load (`contact_flag_mismatch`: a flag under less than `flag_min_load`, or
+none above `trust_force_high`), and says so once.
 """
 
 from __future__ import annotations
@@ -24,7 +29,8 @@ from scalf_description.ros_params import (
     ConfigError, P, declare_all, declare_dataclass, load_robot, robot_params_param, run_node,
     share_file, spin_events, stamp_to_ns)
 from scalf_estimator.estimator_core import (
-    ContactDebounce, EstimatorConfig, EstimatorCore, contact_trust)
+    FAULT_CONTACT, ContactDebounce, EstimatorConfig, EstimatorCore, contact_flag_mismatch,
+    contact_trust)
 from scalf_msgs.msg import FootContacts, GaitState, TorsoState
 
 # Deep queues (the sim's are 100 too): off the lockstep path, or on a loaded machine, the
@@ -46,6 +52,8 @@ NODE_PARAMS = [
       5000.0),
     P("trust_force_high", 150.0, "full contact trust above this normal load [N]", 0.0,
       5000.0),
+    P("flag_min_load", 0.5, "a contact flag with less normal load is a sensor fault [N] "
+      "(no flag above trust_force_high too)", 0.0, 5000.0),
 ]
 
 
@@ -146,9 +154,19 @@ class EstimatorNode(Node):
                               self.p["swing_contact_trust"], out=self.trust)
         out = self.core.update(ns * 1e-9, dt, quat, gyro, acc, q, qd, contact, trust,
                                imu_stamp=stamp_to_ns(imu.header.stamp) * 1e-9)
-        self._publish(js.header.stamp, out)
+        force = [(f.x, f.y, f.z) for f in fc.force]
+        mismatch = contact_flag_mismatch(force, fc.contact, self.p["flag_min_load"],
+                                         self.p["trust_force_high"])
+        if mismatch.any() and "flag" not in self.warned:
+            self.warned.add("flag")
+            i = int(np.argmax(mismatch))
+            self.get_logger().warning(
+                f"foot {i}: contact flag {bool(fc.contact[i])} with {force[i][2]:.1f} N of "
+                "normal load: a faulty contact sensor, flagged FAULT_CONTACT in /torso_state "
+                "(reported once)")
+        self._publish(js.header.stamp, out, FAULT_CONTACT if mismatch.any() else 0)
 
-    def _publish(self, stamp, out) -> None:
+    def _publish(self, stamp, out, extra_faults: int = 0) -> None:
         ts = self.ts
         ts.header.stamp = stamp
         ts.ready = bool(out.ready)
@@ -162,7 +180,7 @@ class EstimatorNode(Node):
         ts.orientation = [float(q[1]), float(q[2]), float(q[3]), float(q[0])]
         ts.velocity_body.x, ts.velocity_body.y, ts.velocity_body.z = (float(v) for v in vb)
         ts.angular_velocity = [float(v) for v in out.angular_velocity_body]
-        ts.faults = int(out.faults)
+        ts.faults = int(out.faults) | extra_faults
         self.pub_ts.publish(ts)
         self.published = True
         if not out.ready:
