@@ -5,17 +5,22 @@ eight_shape: >
   of the 0.10 m goal and 0.016 m worse than the paper's -0.239 m. Not the estimator (the
   paper's main suspect): /odom agrees with ground truth within 5.7 cm over the whole 8 and
   its mean velocities match ground truth within 0.002 m/s per circle. It is the controller's
-  lateral velocity tracking, and it is asymmetric: in the anticlockwise circle (vy +0.1 m/s,
-  yaw +0.1 rad/s) the robot makes vy +0.041 m/s (59 % short), in the clockwise one -0.104
-  m/s; forward speed (0.501 m/s) and yaw rate (0.0975 / -0.0999 rad/s) track. The too-small
-  left circle leaves the robot about 0.2 m to the left after the first loop (0.21 m in the
-  in-process harness), which the second
-  loop does not undo. Cause of the asymmetry not found yet (a mirrored command should give a
-  mirrored motion); the VMC's velocity integral, which drives the estimated velocity to the
-  command, does not remove it. The reversal is timed at 65.3 s, when the torso is back at
-  its start x (the crossing time measured in the in-process harness; the paper reverses by
-  timer and body position), so the commanded path plotted (the integrated /cmd_vel) does
-  not close: the robot turns a little slower (0.0975 rad/s) than commanded.
+  lateral velocity tracking while turning: in the first, anticlockwise circle (vy +0.1 m/s,
+  yaw +0.1 rad/s) the robot makes vy +0.041 m/s (59 % short), in the second, clockwise one
+  -0.104 m/s; forward speed (0.501 m/s) and yaw rate (0.0975 / -0.0999 rad/s) track. The
+  too-small first circle leaves the robot about 0.2 m to the left (0.21 m in the in-process
+  harness), which the second does not undo. In-process harness, 25 s flying trots from a
+  stand (mean after 8 s): vy command 0.1 alone gives 0.075 / -0.078 m/s; yaw 0.1 rad/s
+  alone drifts outward, vy -0.039 / +0.037 m/s; both give +0.044 / -0.045 m/s, so the stack
+  is mirror-symmetric and the second circle's -0.104 m/s comes from the history of the
+  first (not explained yet). With the VMC's velocity integral switched off (i_max ~ 0) the
+  combined command gives vy 0.072 m/s (vx drops to 0.476 m/s); raising i_max to 1500 N
+  changes nothing, so the integral is not saturating but working against the lateral
+  motion in a turn: that, and a centripetal feed-forward (m v wz = 15 N here), are where to
+  look next. The reversal is timed at 65.3 s, when the torso is back at its start x (the
+  crossing time measured in the in-process harness; the paper reverses by timer and body
+  position), so the commanded path plotted (the integrated /cmd_vel) does not close: the
+  robot turns a little slower (0.0975 rad/s) than commanded.
 pendulum_impact: >
   Recovery 1.4 s against the paper's about 4 s, and a 5.8 deg tilt against about 10 deg
   (same 60 kg mass and 1.4 m pivot; the paper gives no release angle, ours is 60 deg, which
