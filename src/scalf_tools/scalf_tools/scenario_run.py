@@ -197,12 +197,6 @@ class Operator:
         self.rec_ns = -1
         self.node.create_subscription(Clock, "/clock", self._on_clock, qos)
         self.node.create_subscription(Clock, "/record/progress", self._on_progress, qos)
-        # So that /ground_truth/odom exists (and the recorder subscribes to it) before the
-        # sim starts: nothing of the run's start is missed. Raw: no deserialization cost.
-        from nav_msgs.msg import Odometry
-
-        self.node.create_subscription(Odometry, "/ground_truth/odom", lambda _m: None, qos,
-                                      raw=True)
         self.pending: list[Any] = []
 
     def _on_clock(self, msg: Any) -> None:
@@ -302,8 +296,10 @@ def run_graph(sc: Scenario, out: Path, domain_id: int, timeout: float,
                    "the recorder to receive the sim's topics", procs, op.spin)
         for pkg, exe in NODES[1:4]:
             procs.start(exe, ros_cmd(pkg, exe, sc.params.get(exe, {})))
-        need = [f"subscribed {t}" for t in ("/cmd_vel", "/gait_request", "/disturbance",
-                                            "/joint_commands")]
+        # The recorder subscribes to a topic once it has a publisher: ours (the runner's) and
+        # the controllers' are up now; the VMC's (/joint_commands, /torso_wrench,
+        # /force_distribution) appear with it, so their first few ticks may be missed.
+        need = [f"subscribed {t}" for t in ("/cmd_vel", "/gait_request", "/disturbance")]
         need += [f"receiving {t}" for t in ("/torso_state",)]
         need += [f"matched {t}" for t in ("/gait_state", "/leg_targets")]
         wait_until(lambda: all(n in rec.text() for n in need), 120.0,
