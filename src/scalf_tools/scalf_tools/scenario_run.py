@@ -313,9 +313,24 @@ def run_graph(sc: Scenario, out: Path, domain_id: int, timeout: float,
                 op.push(e.t, e.value)
                 facts["events"].append({"t": e.t, "what": e.describe(), "published_at": 0.0})
         pkg, exe = NODES[4]
-        procs.start(exe, ros_cmd(pkg, exe, sc.params.get(exe, {})))
-        wait_until(lambda: "first command received" in sim.text(), 120.0,
-                   "the sim to step (first command)", procs, op.spin)
+        facts["vmc_restarts"] = 0
+        for attempt in range(4):
+            vmc = procs.start(exe if attempt == 0 else f"{exe}-{attempt}",
+                              ros_cmd(pkg, exe, sc.params.get(exe, {})))
+            try:
+                wait_until(lambda: "first command received" in sim.text(), 30.0,
+                           "the sim to step (first command)", procs, op.spin)
+                break
+            except RunError:
+                if attempt == 3 or "timed out" not in str(sys.exc_info()[1]):
+                    raise
+            # The VMC answers tick 0 once; if the sim's subscription matched its publisher
+            # only after that, the command is lost and both wait for ever (seen once in about
+            # fifteen runs here). A new VMC gets the re-sent tick 0 and answers again.
+            say(f"the sim got no command from the VMC within 30 s: restarting the VMC "
+                f"(attempt {attempt + 2})")
+            vmc.stop()
+            facts["vmc_restarts"] += 1
         if any(e.action == "release_pendulum" for e in sc.events):
             wait_until(lambda: op.release.service_is_ready(), 60.0,
                        "the /sim/release_pendulum service", procs, op.spin)
@@ -364,7 +379,7 @@ def run_graph(sc: Scenario, out: Path, domain_id: int, timeout: float,
     finally:
         if sys.stdout.isatty():
             print(flush=True)
-        problems = procs.stop([n for _, n in NODES])
+        problems = procs.stop([c.name for c in procs.children if c.name != "record"])
         problems += procs.stop(["record"])
         facts["problems"] += problems
         if op is not None:
