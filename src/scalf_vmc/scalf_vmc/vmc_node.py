@@ -16,6 +16,11 @@ whose newest message is older than `input_timeout` (sim time) is stale: the VMC 
 and holds a stand with all four feet in stance; it never keeps walking blind. It follows the
 source again once its age is below half of `input_timeout`, and says so.
 
+The first command (which starts a lockstep run) waits until the graph the node sees has not
+changed for `start_settle` and every subscription is matched with every publisher of its
+topic (at most `start_wait`, wall): a run started by a VMC launched last does not depend on
+discovery timing.
+
 Before the estimator is ready (no ground contact yet) the legs are held at the stand pose by
 a joint PD (`StandSupervisor`). Once /torso_state has been seen, a tick whose /joint_states
 has waited `torso_state_wait` (wall) for its /torso_state means the estimator is gone: the VMC
@@ -72,6 +77,9 @@ NODE_PARAMS = [
     P("torso_state_wait", 0.4, "longest wall wait for a tick's /torso_state before the "
       "estimator counts as gone (joint PD stand; keep it below the sim's command_timeout) "
       "[s]", 0.01, 10.0),
+    P("start_settle", 0.5, "before the first command the graph must be unchanged this long "
+      "and every publisher of the inputs matched [s, wall]", 0.0, 10.0),
+    P("start_wait", 3.0, "longest wall wait for that [s]", 0.0, 60.0),
     P("standup_time", 1.0, "joint PD stand-up ramp from the current pose [s, sim]", 0.0,
       10.0),
     P("test_qp_fail_at", 0.0, "TEST HOOK: sim time of the first forced QP failure [s]", 0.0,
@@ -135,11 +143,18 @@ class VmcNode(Node):
         self.pub_cmd = self.create_publisher(JointState, "/joint_commands", RELIABLE)
         self.pub_wrench = self.create_publisher(WrenchStamped, "/torso_wrench", RELIABLE)
         self.pub_fd = self.create_publisher(ForceDistribution, "/force_distribution", RELIABLE)
-        self.create_subscription(JointState, "/joint_states",
-                                 lambda m: self._on(self.js, m), RELIABLE)
-        self.create_subscription(TorsoState, "/torso_state", self._on_torso, RELIABLE)
-        self.create_subscription(GaitState, "/gait_state", self._on_gait, RELIABLE)
-        self.create_subscription(LegTargetsMsg, "/leg_targets", self._on_targets, RELIABLE)
+        self.subs = {
+            "/joint_states": self.create_subscription(
+                JointState, "/joint_states", lambda m: self._on(self.js, m), RELIABLE),
+            "/torso_state": self.create_subscription(TorsoState, "/torso_state",
+                                                     self._on_torso, RELIABLE),
+            "/gait_state": self.create_subscription(GaitState, "/gait_state", self._on_gait,
+                                                    RELIABLE),
+            "/leg_targets": self.create_subscription(LegTargetsMsg, "/leg_targets",
+                                                     self._on_targets, RELIABLE)}
+        self.start_since: float | None = None  # first command held until matched
+        self.start_graph: tuple = ()
+        self.settled_since = 0.0
         self.create_timer(0.02, self._on_wait_timer)
 
     # ------------------------------------------------------------------ inputs
@@ -241,7 +256,34 @@ class VmcNode(Node):
         limit = self.p["input_timeout"] * (0.5 if topic in self.stale_reported else 1.0)
         return (ns - stamp_to_ns(msg.header.stamp)) > limit * 1e9
 
+    def _matched(self) -> bool:
+        """The graph this node sees has not changed for start_settle (wall) and every
+        subscription is matched with every publisher of its topic in it, or start_wait has
+        passed. The first command starts a lockstep run: a gait source discovered or
+        matched a few ticks later misses the first gait ticks (measured: the FSM's
+        /gait_state of the first ready tick, 0.07 s sim after the start)."""
+        if self.last_ns >= 0:
+            return True
+        now = time.monotonic()
+        if self.start_since is None:
+            self.start_since = now
+        graph = (tuple(self.count_publishers(t) for t in self.subs),
+                 tuple(sorted(self.get_node_names())))
+        if graph != self.start_graph:
+            self.start_graph, self.settled_since = graph, now
+        missing = [t for t, sub in self.subs.items()
+                   if sub.get_publisher_count() < self.count_publishers(t)]
+        if not missing and now - self.settled_since >= self.p["start_settle"]:
+            return True
+        if now - self.start_since > self.p["start_wait"]:
+            self.get_logger().warning(f"graph not settled or not matched ({missing}) after "
+                                      f"start_wait={self.p['start_wait']} s: starting anyway")
+            return True
+        return False
+
     def _try_compute(self, force: bool = False) -> None:
+        if not self._matched():
+            return
         ns = self._ready_tick()
         if ns is None:
             if self.ts_lost and self.js:
@@ -259,6 +301,8 @@ class VmcNode(Node):
 
     def _on_wait_timer(self) -> None:
         now = time.monotonic()
+        if self.last_ns < 0 and self.start_since is not None:
+            self._try_compute()
         if self.waiting_since is not None and now - self.waiting_since > self.p["input_wait"]:
             ns = self._ready_tick()
             for topic, _ in self._behind(ns) if ns is not None else []:
