@@ -5,9 +5,9 @@
 # (/sim/realtime_stats; a deadline is met when the sim steps each period with the command
 # answering the tick it published one period before). Prints one line per rate and a table.
 # A measurement, not a test: exit 0 whenever it could measure.
-#   scripts/bench_realtime.sh [--rates "500 250"] [--duration S] [--vx M_PER_S]
+#   scripts/bench_realtime.sh [--rates "500 250 200 100"] [--duration S] [--vx M_PER_S]
 #                             [--settle S] [--out DIR] [--domain ID]
-#   --rates LIST   control rates to measure, in this order (default "500 250")
+#   --rates LIST   control rates to measure, in this order (default "500 250 200 100")
 #   --duration S   measured window of trot [s wall] (default 30)
 #   --vx V         forward command during the trot [m/s] (default 0.5)
 #   --settle S     wait after the trot is reported, before the window [s] (default 3)
@@ -18,7 +18,7 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 S="$ROOT/scripts"
 usage() { sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit "${1:-0}"; }
 need() { [ $# -ge 2 ] && [ -n "$2" ] || { echo "bench_realtime.sh: $1 needs a value" >&2; exit 2; }; }
-rates="500 250" duration=30 vx=0.5 settle=3 out="$ROOT/out/bench_realtime"
+rates="500 250 200 100" duration=30 vx=0.5 settle=3 out="$ROOT/out/bench_realtime"
 while [ $# -gt 0 ]; do
   case "$1" in
     --rates) need "$@"; rates="$2"; shift 2 ;;

@@ -3,15 +3,20 @@
 # in realtime mode unless --lockstep, and optionally record it. Drive it with
 # `ros2 run scalf_tools teleop_keyboard` from another terminal (same ROS_DOMAIN_ID).
 #   scripts/bringup.sh [--lockstep] [--record DIR] [--world NAME] [--rate HZ] [--viewer]
-#                      [--logs DIR] [--domain ID]
+#                      [--logs DIR] [--domain ID] [--nice N]
 #   --lockstep     the sim waits for every tick's command (reproducible, slower than real
 #                  time on a loaded machine); default: realtime (wall-clock pacing)
 #   --record DIR   record every topic to the MCAP bag DIR (must not exist; scripts/record.sh)
 #   --world NAME   flat | slope | rough | pendulum | block (default flat)
-#   --rate HZ      control rate of the sim and the controllers (default 500)
+#   --rate HZ      control rate of the sim and the controllers (default: 200 in realtime,
+#                  the fastest this 2-core machine holds with < 1 % missed deadlines, see
+#                  docs/benchmarks.md; 500 in lockstep)
 #   --viewer       MuJoCo passive viewer (needs a display)
 #   --logs DIR     node logs (default out/bringup)
 #   --domain ID    ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID, else 0)
+#   --nice N       niceness of the nodes off the control loop's critical path (gait_fsm,
+#                  planner, recorder), so that sim -> estimator -> vmc -> sim gets a core
+#                  first on a busy machine (default 10 in realtime, 0 in lockstep; 0-19)
 # Ctrl-C (SIGINT), SIGTERM or SIGHUP stops every child: SIGINT to each, SIGTERM after 3.5 s,
 # SIGKILL 1 s later, so all are gone within 5 s; the recorder finalizes the bag on SIGINT
 # and on SIGTERM. It prints when each child was gone. Exit status 0 after a clean stop, 1
@@ -22,7 +27,7 @@ S="$ROOT/scripts"
 usage() { sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit "${1:-0}"; }
 need() { [ $# -ge 2 ] && [ -n "$2" ] || { echo "bringup.sh: $1 needs a value" >&2; exit 2; }; }
 
-mode=realtime record="" world="" rate="" viewer=0 logs="$ROOT/out/bringup"
+mode=realtime record="" world="" rate="" viewer=0 logs="$ROOT/out/bringup" nice=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --lockstep) mode=lockstep; shift ;;
@@ -33,11 +38,22 @@ while [ $# -gt 0 ]; do
     --viewer) viewer=1; shift ;;
     --logs) need "$@"; logs="$2"; shift 2 ;;
     --domain) need "$@"; export ROS_DOMAIN_ID="$2"; shift 2 ;;
+    --nice) need "$@"; nice="$2"; shift 2 ;;
     -h|--help) usage 0 ;;
     *) echo "bringup.sh: unknown option '$1'" >&2; usage 2 >&2 ;;
   esac
 done
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-0}"
+if [ -z "$rate" ] && [ "$mode" = realtime ]; then
+  rate=200
+fi
+if [ -z "$nice" ]; then
+  if [ "$mode" = realtime ]; then nice=10; else nice=0; fi
+fi
+case "$nice" in
+  ''|*[!0-9]*) echo "bringup.sh: --nice must be an integer 0-19, got '$nice'" >&2; exit 2 ;;
+esac
+[ "$nice" -le 19 ] || { echo "bringup.sh: --nice must be an integer 0-19, got '$nice'" >&2; exit 2; }
 if [ -n "$record" ] && [ -e "$record" ]; then
   echo "bringup.sh: --record $record already exists" >&2
   exit 2
@@ -67,9 +83,9 @@ sim_args=("--$mode") ctl_rate=() vmc_args=()
 [ "$mode" = lockstep ] || vmc_args+=(--realtime)
 
 echo "[bringup] ROS_DOMAIN_ID=$ROS_DOMAIN_ID, $mode, world ${world:-flat}," \
-     "control ${rate:-500} Hz; logs in $logs"
+     "control ${rate:-500} Hz, off-path nodes at nice $nice; logs in $logs"
 if [ -n "$record" ]; then
-  scalf_spawn record "$logs/record.log" "$S/record.sh" "$record"
+  scalf_spawn record "$logs/record.log" nice -n "$nice" "$S/record.sh" "$record"
   # The recorder polls the graph for topics: let it start before the sim publishes.
   for _ in $(seq 200); do
     grep -q "recording to" "$logs/record.log" 2>/dev/null && break
@@ -82,8 +98,8 @@ fi
 scalf_spawn sim "$logs/sim.log" "$S/sim.sh" "${sim_args[@]}"
 scalf_spawn estimator "$logs/estimator.log" "$S/estimator.sh" "${ctl_rate[@]}"
 scalf_spawn vmc "$logs/vmc.log" "$S/vmc.sh" "${vmc_args[@]}" "${ctl_rate[@]}"
-scalf_spawn gait_fsm "$logs/gait_fsm.log" "$S/gait_fsm.sh" "${ctl_rate[@]}"
-scalf_spawn planner "$logs/planner.log" "$S/planner.sh"
+scalf_spawn gait_fsm "$logs/gait_fsm.log" nice -n "$nice" "$S/gait_fsm.sh" "${ctl_rate[@]}"
+scalf_spawn planner "$logs/planner.log" nice -n "$nice" "$S/planner.sh"
 
 status=0 running=0
 while [ -z "$stop_signal" ]; do
