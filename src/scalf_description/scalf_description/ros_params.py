@@ -10,12 +10,15 @@
 
 from __future__ import annotations
 
+import contextlib
+import os
 import signal
 import sys
 import threading
-from pathlib import Path
+import time
 from dataclasses import dataclass
-from typing import Any, Callable
+from pathlib import Path
+from typing import Any, Callable, Iterator
 
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
@@ -155,10 +158,11 @@ def run_node(make_node: Callable[[], Node], spin: Callable[[Node], None] | None 
     code = 0
     try:
         node = make_node()
-        if spin is None:
-            rclpy.spin(node)
-        else:
-            spin(node)
+        with _profiled(node.get_name()):
+            if spin is None:
+                rclpy.spin(node)
+            else:
+                spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ConfigError as exc:
@@ -170,6 +174,26 @@ def run_node(make_node: Callable[[], Node], spin: Callable[[Node], None] | None 
         rclpy.try_shutdown()
     if code:
         sys.exit(code)
+
+
+@contextlib.contextmanager
+def _profiled(name: str) -> Iterator[None]:
+    """With SCALF_PROFILE=DIR set, cProfile the spin and write DIR/<node name>.prof at exit
+    (CPU time; scripts/bench.sh --profile; read with `python -m pstats`)."""
+    out = os.environ.get("SCALF_PROFILE")
+    if not out:
+        yield
+        return
+    import cProfile
+
+    prof = cProfile.Profile(time.process_time)  # CPU time: not the waits of 2 cores
+    prof.enable()
+    try:
+        yield
+    finally:
+        prof.disable()
+        os.makedirs(out, exist_ok=True)
+        prof.dump_stats(os.path.join(out, f"{name}.prof"))
 
 
 def spin_events(node: Node) -> None:

@@ -228,11 +228,11 @@ class SimNode(Node):
         self.m_range.max_range = 10.0
 
     def _publish(self) -> None:
-        """Publish every sensor topic for the current tick."""
+        """Publish every sensor topic for the current tick: the estimator's inputs first (the
+        critical path of a lockstep tick is sim -> estimator -> VMC -> sim), then /clock,
+        ground truth and the range."""
         t_ns = self.tick * self.period_ns
         self.last_pub_wall = time.monotonic()
-        ns_to_stamp(t_ns, self.m_clock.clock)
-        self.pub_clock.publish(self.m_clock)
         q, qd, eff = self.core.joint_state()
         ns_to_stamp(t_ns, self.m_js.header.stamp)
         self.m_js.position = q.tolist()
@@ -260,6 +260,11 @@ class SimNode(Node):
         for i in range(4):
             v = self.m_fc.force[i]
             v.x, v.y, v.z = float(forces[i][0]), float(forces[i][1]), float(forces[i][2])
+        self.pub_js.publish(self.m_js)
+        self.pub_imu.publish(self.m_imu)
+        self.pub_fc.publish(self.m_fc)
+        ns_to_stamp(t_ns, self.m_clock.clock)
+        self.pub_clock.publish(self.m_clock)
         gt = self.core.ground_truth()
         m = self.m_gt
         ns_to_stamp(t_ns, m.header.stamp)
@@ -269,9 +274,6 @@ class SimNode(Node):
         tl, ta = m.twist.twist.linear, m.twist.twist.angular
         tl.x, tl.y, tl.z = (float(x) for x in gt.lin_vel_body)
         ta.x, ta.y, ta.z = (float(x) for x in gt.ang_vel_body)
-        self.pub_js.publish(self.m_js)
-        self.pub_imu.publish(self.m_imu)
-        self.pub_fc.publish(self.m_fc)
         self.pub_gt.publish(self.m_gt)
         ns_to_stamp(t_ns, self.m_range.header.stamp)
         rng = self.core.terrain_range()

@@ -127,6 +127,29 @@ class Processes:
         return problems
 
 
+def group_cpu_s(pgids: list[int]) -> dict[int, float]:
+    """CPU time (user + system) [s] so far of every process in each process group, from
+    /proc (Linux; {} elsewhere). The children run in their own sessions (`start`)."""
+    tick = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
+    out = dict.fromkeys(pgids, 0.0)
+    try:
+        entries = os.listdir("/proc")
+    except OSError:
+        return {}
+    for pid in entries:
+        if not pid.isdigit():
+            continue
+        try:
+            with open(f"/proc/{pid}/stat", encoding="ascii", errors="replace") as fh:
+                fields = fh.read().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        pgrp = int(fields[2])  # after ") ": state ppid pgrp ... utime(14) stime(15)
+        if pgrp in out:
+            out[pgrp] += (int(fields[11]) + int(fields[12])) / tick
+    return out
+
+
 def ros_cmd(pkg: str, exe: str, params: dict[str, Any]) -> list[str]:
     """`ros2 run pkg exe --ros-args --params-file <share>/config/exe.yaml -p k:=v ...`."""
     cmd = ["ros2", "run", pkg, exe, "--ros-args"]
@@ -173,7 +196,6 @@ class Operator:
     def __init__(self, domain_id: int) -> None:
         import rclpy
         from geometry_msgs.msg import Twist, WrenchStamped
-        from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         from rosgraph_msgs.msg import Clock
         from std_srvs.srv import Trigger
@@ -184,8 +206,15 @@ class Operator:
         self.ctx = rclpy.Context()
         rclpy.init(context=self.ctx, domain_id=domain_id)
         self.node = rclpy.create_node("scenario_runner", context=self.ctx)
-        self.executor = SingleThreadedExecutor(context=self.ctx)
+        try:  # /clock comes every tick: per-event Python overhead matters (2 cores)
+            from rclpy.experimental import EventsExecutor
+            self.executor = EventsExecutor(context=self.ctx)
+        except ImportError:  # pragma: no cover - older rclpy
+            from rclpy.executors import SingleThreadedExecutor
+            self.executor = SingleThreadedExecutor(context=self.ctx)
         self.executor.add_node(self.node)
+        from rclpy.task import Future
+        self.never = Future()
         qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         self.Twist, self.WrenchStamped, self.GaitRequest = Twist, WrenchStamped, GaitRequest
         self.Trigger = Trigger
@@ -206,8 +235,8 @@ class Operator:
         self.rec_ns = max(self.rec_ns, msg.clock.sec * 1_000_000_000 + msg.clock.nanosec)
 
     def spin(self, timeout: float) -> None:
-        """Process callbacks for at most `timeout` s."""
-        self.executor.spin_once(timeout_sec=timeout)
+        """Process callbacks for `timeout` s (natively: no Python per spin of an event)."""
+        self.executor.spin_until_future_complete(self.never, timeout_sec=timeout)
 
     @property
     def sim_time(self) -> float:
@@ -337,6 +366,8 @@ def run_graph(sc: Scenario, out: Path, domain_id: int, timeout: float,
         say(f"running: {sc.name}, {sc.duration:g} s of sim time in lockstep "
             f"(ROS_DOMAIN_ID={domain_id}, logs in {logs})")
         run_wall0 = time.monotonic()
+        pgids = {c.name: c.proc.pid for c in procs.children if c.alive()}
+        cpu0, own0 = group_cpu_s(list(pgids.values())), sum(os.times()[:2])
         done = 0
         timed = [e for e in sc.events if e.action != "push"]
         next_print = 0.0
@@ -368,6 +399,10 @@ def run_graph(sc: Scenario, out: Path, domain_id: int, timeout: float,
         facts["run_wall_s"] = time.monotonic() - run_wall0
         facts["sim_s"] = op.sim_time
         facts["real_time_factor"] = facts["sim_s"] / max(facts["run_wall_s"], 1e-9)
+        cpu1 = group_cpu_s(list(pgids.values()))
+        facts["cpu_s"] = {name: round(cpu1.get(pg, 0.0) - cpu0.get(pg, 0.0), 2)
+                          for name, pg in pgids.items()}
+        facts["cpu_s"]["runner"] = round(sum(os.times()[:2]) - own0, 2)
         for fut in op.pending:
             wait_until(lambda: fut.done(), 10.0, "the release_pendulum answer", procs, op.spin)
             r = fut.result()
