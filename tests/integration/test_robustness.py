@@ -86,8 +86,8 @@ def _twist(vx: float, vy: float, wz: float) -> Twist:
 
 def test_bad_commands_are_rejected_once_and_the_trot_goes_on(graph, probe) -> None:
     """/cmd_vel NaN, inf and 100x the limits, an unknown /gait_request, NaN and oversized
-    /disturbance: one warning per kind (each sent twice), the trot goes on, the robot stays
-    up, the limited command stays within the trot limits."""
+    /disturbance (force and torque): one warning per kind (each sent twice), the trot goes
+    on, the robot stays up, the limited command stays within the trot limits."""
     op = Operator(probe)
     probe.subscribe("/gait_state", GaitState, QOS)
     _start_graph(graph, probe)
@@ -108,11 +108,15 @@ def test_bad_commands_are_rejected_once_and_the_trot_goes_on(graph, probe) -> No
         w = WrenchStamped()
         w.wrench.force.x = 1.0e6
         dist.publish(w)
+        w = WrenchStamped()
+        w.wrench.torque.z = 1.0e6
+        dist.publish(w)
     expected = [
         (fsm, r"\[WARN\].*/cmd_vel .*NaN rejected"), (fsm, r"\[WARN\].*/cmd_vel .*inf rejected"),
         (fsm, r"\[WARN\].*/gait_request with unknown gait 7 rejected"),
         (sim, r"\[WARN\].*/disturbance with NaN/inf rejected"),
-        (sim, r"\[WARN\].*/disturbance of 1000000 N exceeds disturbance_max_force")]
+        (sim, r"\[WARN\].*/disturbance of 1000000 N exceeds disturbance_max_force"),
+        (sim, r"\[WARN\].*/disturbance of 1000000 N m exceeds disturbance_max_torque")]
     wait_for(lambda: all(_count(c, p) for c, p in expected), 30.0,
              "a warning for every bad message")
     t_big = op.clock()
@@ -155,7 +159,7 @@ BAD_CONFIG = {
     "out_of_range": ("scalf_estimator", "estimator", ["-p", "trust_force_low:=-5.0"], None,
                      r"parameter 'trust_force_low' .*allowed range"),
     "wrong_type": ("scalf_sim", "sim", ["-p", "control_rate:=fast"], None,
-                   r"parameter 'control_rate' .*expecting type 'DOUBLE'"),
+                   r"parameter 'control_rate' .*\(expected float.*expecting type 'DOUBLE'"),
     "invalid_value": ("scalf_gait_fsm", "gait_fsm", ["-p", "trot_step_frequency:=0.0"], None,
                       r"trot_step_frequency must be > 0"),
     "missing_mjcf": ("scalf_sim", "sim", ["-p", "model_file:={tmp}/scene.xml"], None,

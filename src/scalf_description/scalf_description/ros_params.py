@@ -88,9 +88,12 @@ def declare_all(node: Node, params: list[P]) -> dict[str, Any]:
             values[p.name] = node.declare_parameter(p.name, p.default, _descriptor(p)).value
         except (InvalidParameterValueException, InvalidParameterTypeException,
                 ParameterUninitializedException) as exc:
-            rng = f" (allowed range [{p.lo}, {p.hi}])" if p.lo is not None else ""
+            if isinstance(exc, InvalidParameterTypeException):
+                why = f" (expected {type(p.default).__name__}, as its default {p.default!r})"
+            else:
+                why = f" (allowed range [{p.lo}, {p.hi}])" if p.lo is not None else ""
             raise ConfigError(f"parameter '{p.name}' of node '{node.get_name()}' is invalid"
-                              f"{rng}: {exc}") from None
+                              f"{why}: {exc}") from None
         if isinstance(values[p.name], float) and values[p.name] != values[p.name]:
             raise ConfigError(f"parameter '{p.name}' of node '{node.get_name()}' is NaN")
     return values

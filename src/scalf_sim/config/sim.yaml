@@ -10,6 +10,9 @@
     resend_period: 0.2       # [s] re-send the current tick while waiting for a command
     damping_kd: 80.0         # [N m s/rad] safe behaviour: tau = -kd * qd
     disturbance_duration: 0.2  # [s] each /disturbance message pushes this long
+    disturbance_max_force: 20000.0  # [N] larger pushes are rejected with one warning
+    disturbance_max_torque: 5000.0  # [N m] larger push torques are rejected likewise
+    disturbance_max_pending: 1000   # [-] pushes queued for later stamps; more are rejected
     imu_gyro_noise: 0.0      # [rad/s] std
     imu_accel_noise: 0.0     # [m/s^2] std
     imu_orientation_noise: 0.0  # [rad] std

@@ -78,6 +78,8 @@ PARAMS = [
     P("damping_kd", 80.0, "joint damping gain of the safe behaviour [N m s/rad]", 0.0, 2000.0),
     P("disturbance_duration", 0.2, "duration of one /disturbance push [s]", 0.001, 10.0),
     P("disturbance_max_force", 20000.0, "largest accepted push force [N]", 0.0, 1.0e6),
+    P("disturbance_max_torque", 5000.0, "largest accepted push torque [N m]", 0.0, 1.0e6),
+    P("disturbance_max_pending", 1000, "most pushes queued for later stamps [-]", 1, 100000),
     P("imu_gyro_noise", 0.0, "IMU gyro white noise std [rad/s]", 0.0, 1.0),
     P("imu_accel_noise", 0.0, "IMU accelerometer white noise std [m/s^2]", 0.0, 10.0),
     P("imu_gyro_bias", 0.0, "IMU gyro constant bias, each axis [rad/s]", -0.5, 0.5),
@@ -413,6 +415,17 @@ class SimNode(Node):
                             f"/disturbance of {np.linalg.norm(force):.0f} N exceeds "
                             f"disturbance_max_force={self.p['disturbance_max_force']:.0f} N: "
                             "rejected (reported once)")
+            return
+        if np.linalg.norm(torque) > self.p["disturbance_max_torque"]:
+            self._warn_once("dist_max_torque",
+                            f"/disturbance of {np.linalg.norm(torque):.0f} N m exceeds "
+                            f"disturbance_max_torque={self.p['disturbance_max_torque']:.0f} "
+                            "N m: rejected (reported once)")
+            return
+        if len(self.pending_push) >= self.p["disturbance_max_pending"]:
+            self._warn_once("dist_pending",
+                            f"{len(self.pending_push)} pushes already queued "
+                            f"(disturbance_max_pending): /disturbance rejected (reported once)")
             return
         start = max(stamp_to_ns(msg.header.stamp), self.tick * self.period_ns)
         self.pending_push.append((start, force, torque))
