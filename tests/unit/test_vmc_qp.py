@@ -241,7 +241,8 @@ def test_qp_built_once_and_warm_started(monkeypatch: pytest.MonkeyPatch) -> None
     would raise here), stay the same objects, and a warm re-solve of the same problem
     needs no more iterations than the first solve, with the same answer."""
     solver = ForceDistributionQP()
-    ids = {n: id(solver.qp_object(n)) for n in range(1, 5)}
+    ids = {m: id(solver.qp_object(m)) for m in MASKS}
+    assert len(set(ids.values())) == len(MASKS)  # one QP per stance set
 
     def no_new_qp(*args, **kwargs):
         raise AssertionError("a QP was constructed in the hot path")
@@ -251,7 +252,7 @@ def test_qp_built_once_and_warm_started(monkeypatch: pytest.MonkeyPatch) -> None
     for _ in range(50):
         feet, mask, b = random_problem(rng)
         assert solver.solve(feet, mask, b).status == "solved"
-    assert {n: id(solver.qp_object(n)) for n in range(1, 5)} == ids
+    assert {m: id(solver.qp_object(m)) for m in MASKS} == ids
 
     feet, mask, b = random_problem(rng)
     mask = (True, True, True, True)

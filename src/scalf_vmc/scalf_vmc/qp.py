@@ -14,18 +14,21 @@ gravity is -z and the friction pyramid is about world z, right for flat ground) 
 about body z; on a slope with the torso pitched to the slope (§2.3.5) this approximates the
 slope normal).
 
-Solver: one ProxSuite dense QP per stance count n = 1..4, built and initialised once in
-the constructor; each tick only H, g and the f_z upper bounds are updated and the solve is
-warm-started from the previous result of that QP. For conditioning the QP is solved for
+Solver: one ProxSuite dense QP per stance set (the 15 non-empty masks), built and
+initialised once in the constructor; each tick only H, g and the f_z upper bounds are
+updated and the solve is warm-started from the previous result of that stance set's QP, so
+a trot's alternating diagonal pairs each keep their own duals and active set (measured on
+the bench_qp.py problems: with one QP per stance count every pair switch was a cold solve
+of 11-13 iterations, 60 % of the slowest 1 % of solves). For conditioning the QP is solved for
 y = x / force_scale (forces of order 1). The hot path allocates no numpy arrays apart from
 what the proxsuite binding does internally.
 
 The duality-gap check is on: without it a warm start survives a bound-only change with
-stale multipliers (0 iterations, wrong forces). A solve is cold (no initial guess) when
-the stance set of that n changed since its last good solve (the duals belong to other
-feet) or after a failure; a warm solve that does not reach PROXQP_SOLVED is retried once
-cold in the same tick (`cold_retries`): ProxSuite's primal-infeasibility test misfires
-after large warm-started jumps, although this QP is always feasible.
+stale multipliers (0 iterations, wrong forces). A solve is cold (no initial guess) on the
+first use of a stance set and after a failure of its QP; a warm solve that does not reach
+PROXQP_SOLVED is retried once cold in the same tick (`cold_retries`): ProxSuite's
+primal-infeasibility test misfires after large warm-started jumps, although this QP is
+always feasible.
 
 Fallback (still not PROXQP_SOLVED, a non-finite result, non-finite input, or an injected
 failure): the previous solution if it is for the same stance set and at most
@@ -34,6 +37,7 @@ f_z bounds. `fallback_count` counts these.
 """
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from dataclasses import dataclass
@@ -171,11 +175,13 @@ class QpReport:
 
 
 class _Problem:
-    """Buffers and the ProxSuite object of one stance count n."""
+    """Buffers and the ProxSuite object of one stance set (`legs`, ascending)."""
 
-    def __init__(self, n: int, p: QpParams) -> None:
+    def __init__(self, legs: tuple[int, ...], p: QpParams) -> None:
+        n = len(legs)
         m = 3 * n
         self.n = n
+        self.legs = legs
         self.a = np.zeros((6, m))  # geometry A (eq. 7-9)
         for j in range(n):
             self.a[0:3, 3 * j:3 * j + 3] = np.eye(3)
@@ -214,13 +220,13 @@ class _Problem:
         st.initial_guess = _PQ.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
         # Initialise once on the nominal problem: feet under the COM corners, weight share.
         feet = np.array([[0.5, -0.3, -0.8], [0.5, 0.3, -0.8], [-0.5, -0.3, -0.8],
-                         [-0.5, 0.3, -0.8]])[:n]
-        self.fill_a(feet, range(n))
+                         [-0.5, 0.3, -0.8]])
+        self.fill_a(feet, legs)
         b = np.array([0.0, 0.0, 3.0, 0.0, 0.0, 0.0])
         self.fill_hg(np.asarray(p.s_diag, dtype=float)[:, None], b)
         self.qp.init(self.h, self.g, None, None, self.c, lo, self.u)
         self.qp.solve()
-        self.last_mask: tuple[bool, ...] | None = None
+        self.warm = False  # True after a good solve of this stance set: warm-start from it
 
     def fill_a(self, feet: np.ndarray, legs) -> None:
         """Torque rows of A: [p_j]x for each stance foot (positions relative to the COM)."""
@@ -251,10 +257,11 @@ class ForceDistributionQP:
         self._s_col = np.asarray(p.s_diag, dtype=float).reshape(6, 1)
         self._fs = float(p.force_scale)
         self._inv_fs = 1.0 / self._fs
-        # One problem per stance count; index 0 unused (no stance foot: nothing to solve).
-        self._problems: tuple[_Problem | None, ...] = (None,) + tuple(
-            _Problem(n, p) for n in range(1, 5)
-        )
+        # One problem per non-empty stance set (no stance foot: nothing to solve).
+        self._problems: dict[tuple[bool, ...], _Problem] = {}
+        for mask in itertools.product((False, True), repeat=4):
+            if any(mask):
+                self._problems[mask] = _Problem(tuple(i for i in range(4) if mask[i]), p)
         self._b_scaled = np.zeros(6)
         self._prev = np.zeros((4, 3))
         self._prev_mask: tuple[bool, ...] | None = None
@@ -265,12 +272,13 @@ class ForceDistributionQP:
         self.cold_retries = 0  # warm solves that failed and were redone cold
         self.report = QpReport("no_stance", "not_run", 0.0, 0.0, 0, np.zeros((4, 3)), 0.0, 0, 0)
 
-    def qp_object(self, n: int) -> object:
-        """The ProxSuite QP used for n stance feet (1..4); the same object every tick."""
-        prob = self._problems[n]
-        if prob is None:
-            raise ValueError("no QP for 0 stance feet")
-        return prob.qp
+    def qp_object(self, stance_mask) -> object:
+        """The ProxSuite QP used for a stance set (4 booleans, not all False); the same
+        object every tick."""
+        mask = tuple(bool(m) for m in stance_mask)
+        if mask not in self._problems:
+            raise ValueError(f"no QP for stance mask {mask}")
+        return self._problems[mask].qp
 
     def fail_next(self, count: int = 1) -> None:
         """Treat the next `count` solves as failed (tests of the fallback path)."""
@@ -307,8 +315,7 @@ class ForceDistributionQP:
             rep.fallback_count = self.fallback_count
             rep.total_time_us = (time.perf_counter_ns() - t_start) * 1e-3
             return rep
-        prob = self._problems[n]
-        assert prob is not None
+        prob = self._problems[mask]
         p = self.params
         prob.fill_a(feet, legs)
         np.multiply(b, self._inv_fs, out=self._b_scaled)
@@ -327,7 +334,7 @@ class ForceDistributionQP:
         elif not finite_in:
             rep.solver_status = "non_finite_input"
         else:
-            cold = prob.last_mask != mask  # the duals belong to other feet: start afresh
+            cold = not prob.warm  # first use or after a failure: start afresh
             ok = self._run(prob, cold, first=True)
             if not ok and not cold:
                 # The QP is strictly convex and structurally feasible (f_x = f_y = 0,
@@ -336,7 +343,7 @@ class ForceDistributionQP:
                 # after large problem changes): retry once from scratch.
                 self.cold_retries += 1
                 ok = self._run(prob, True, first=False)
-            prob.last_mask = mask if ok else None
+            prob.warm = ok
         self.solve_count += 1
 
         if ok:
