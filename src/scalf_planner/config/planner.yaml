@@ -21,6 +21,12 @@
     # own form (measured velocity in the first term) 0.25 is a feedback gain of 0.083 s.
     k_xv: 0.25                  # k_xv [s], tuned: trot 0.5-2.5 m/s within 3 % (harness)
     k_yv: 0.35                  # k_yv [s], tuned: lateral 0.3 m/s -> 0.28 m/s (harness)
+    k_xi: 0.0                   # not in the paper: placement integral gain in x [-] (off:
+                                # the VMC's velocity integral removes the x error)
+    k_yi: 0.5                   # not in the paper: placement integral gain in y [-]: the
+                                # foot steps by k_yi * integral of (vy - vy_d); it removes
+                                # the lateral error in turns (the "8", docs/results.md)
+    placement_integral_max: 0.10  # [m] limit of each integral placement offset
     raibert_time: "stance"      # T_f of eq. 2: "stance" = t_stand (symmetric stance sweep,
                                 # Raibert) or "swing" = t_swing (paper's wording)
     placement_freeze_phase: 0.8  # chosen: swing phase after which the target is frozen

@@ -158,6 +158,9 @@ class PlannerConfig:
     lambda_3: float = -3.0              # lambda_3: withdrawal acceleration / g
     k_xv: float = 0.25                  # k_xv [s], eq. 2
     k_yv: float = 0.35                  # k_yv [s], eq. 2 in y
+    k_xi: float = 0.0                   # not in eq. 2: placement integral gain in x [-]
+    k_yi: float = 0.5                   # not in eq. 2: placement integral gain in y [-]
+    placement_integral_max: float = 0.10  # [m] |k_i * integral| limit per axis
     raibert_time: str = "stance"        # T_f of eq. 2: "stance" (t_stand) or "swing"
     placement_freeze_phase: float = 0.8  # swing phase after which the target is frozen
     max_step_x: float = 0.35            # [m] |touch-down x - neutral| limit
@@ -206,7 +209,8 @@ class PlannerConfig:
             raise ValueError("PlannerConfig: raibert_time must be 'stance' or 'swing'")
         if not 0.0 < self.placement_freeze_phase <= 1.0:
             raise ValueError("PlannerConfig: placement_freeze_phase must be in (0, 1]")
-        for name in ("swing_height", "k_xv", "k_yv", "max_step_x", "max_step_y",
+        for name in ("swing_height", "k_xv", "k_yv", "k_xi", "k_yi", "placement_integral_max",
+                     "max_step_x", "max_step_y",
                      "terrain_pitch_max", "terrain_filter_time", "terrain_min_dx"):
             if getattr(self, name) < 0.0:
                 raise ValueError(f"PlannerConfig: {name} must be >= 0")
@@ -292,10 +296,11 @@ class PlannerCore:
         self.reset()
 
     def reset(self) -> None:
-        """Forget the swing and filter state."""
+        """Forget the swing, filter and placement-integral state."""
         self._swing: list[_Swing | None] = [None] * 4
         self._prev_phase = [0.0] * 4
         self._prev_t: float | None = None
+        self._vint = np.zeros(2)  # integral of the (vx, vy) error v - v_d, frame H [m]
         self._slope = 0.0
         self._slope_valid = False
         self._half_pos: float | None = None
@@ -368,6 +373,31 @@ class PlannerCore:
             hd = gs.v_takeoff - self.g * s
         return float(h), float(hd) * scale
 
+    def _placement_integral(self, gs: Any, odom_state: Any, v_meas: np.ndarray,
+                            v_des: tuple[float, float], dt: float) -> np.ndarray:
+        """Integral term of the foot placement (not in eq. 2): (k_xi, k_yi) times the
+        integral of the torso's horizontal velocity error v - v_d, each axis limited to
+        +-placement_integral_max [m]; reset while standing and without an estimate.
+
+        Eq. 2's proportional term leaves a static error wherever a steady placement offset
+        is needed: in a turn (yaw 0.1 rad/s at 0.5 m/s, flying trot) a +0.1 m/s lateral
+        command gave +0.049 m/s; with k_yi 0.5, +0.098 m/s (in-process harness)."""
+        c = self.cfg
+        if odom_state is None or int(gs.gait) == 0:
+            self._vint[:] = 0.0
+            return np.zeros(2)
+        self._vint[0] += dt * (float(v_meas[0]) - v_des[0])
+        self._vint[1] += dt * (float(v_meas[1]) - v_des[1])
+        out = np.zeros(2)
+        for i, k in ((0, c.k_xi), (1, c.k_yi)):
+            if k > 0.0:  # anti-windup: the integral stops where its offset is limited
+                lim = c.placement_integral_max / k
+                self._vint[i] = min(lim, max(-lim, self._vint[i]))
+                out[i] = k * self._vint[i]
+            else:
+                self._vint[i] = 0.0
+        return out
+
     # ------------------------------------------------------------------ step
 
     def step(self, gait_state: Any, odom_state: Any = None,
@@ -391,6 +421,7 @@ class PlannerCore:
         timing = Timing(gs.t_sky, gs.t_stand, gs.t_swing, gs.v_takeoff, gs.v_touchdown)
         T_r = gs.t_stand if c.raibert_time == "stance" else gs.t_swing
         feet = self._feet_leg(odom_state)
+        p_int = self._placement_integral(gs, odom_state, v_meas, (vx_d, vy_d), dt)
         self._update_slope(gs, odom_state, dt)
         h, hd = self._torso_height(gs, H_to, f)
         pitch_d = float(np.clip(c.k_terrain_pitch * self._slope, -c.terrain_pitch_max,
@@ -406,6 +437,7 @@ class PlannerCore:
             vh_d = hip_velocity((vx_d, vy_d), wz_d, self.hips[i, :2])
             vh = hip_velocity(v_meas, wz, self.hips[i, :2])
             p_r, v_td_xy = raibert_foot(vh_d, vh, T_r, (c.k_xv, c.k_yv))
+            p_r += p_int
             tgt = self.neutral[i, :2] + np.clip(p_r, [-c.max_step_x, -c.max_step_y],
                                                 [c.max_step_x, c.max_step_y])
             tgt[0] += x_off
