@@ -230,6 +230,50 @@ def test_capacity_limits_fz_and_warm_start_follows_bound_changes() -> None:
         assert rep.forces.sum(axis=0)[2] == pytest.approx(MASS * G, rel=1e-3)
 
 
+def test_bounds_reach_proxsuite_after_skipped_solves() -> None:
+    """u goes to ProxSuite only when a bound moved (update without u otherwise): a bound
+    change on a tick whose solve is skipped (injected failure, non-finite input) still
+    reaches the solver on the next tick, and capacity=None restores the full range."""
+    params = QpParams()
+    solver = ForceDistributionQP(params)
+    b = gravity_compensation(MASS, G, 0.0, 0.0)
+    cap = np.array([1.0, 1.0, 1.0, 0.05])
+    bound = params.f_min + 0.05 * (params.f_max - params.f_min)
+    assert solver.solve(HOME_FEET, (True,) * 4, b).status == "solved"
+    solver.fail_next()
+    assert solver.solve(HOME_FEET, (True,) * 4, b, capacity=cap).status != "solved"
+    rep = solver.solve(HOME_FEET, (True,) * 4, b, capacity=cap)
+    assert rep.status == "solved"
+    assert rep.forces[3, 2] == pytest.approx(bound, abs=1e-2)
+    bad = b.copy()
+    bad[0] = np.nan
+    rep = solver.solve(HOME_FEET, (True,) * 4, bad)  # capacity None: full range
+    assert rep.solver_status == "non_finite_input"
+    rep = solver.solve(HOME_FEET, (True,) * 4, b)
+    assert rep.status == "solved"
+    np.testing.assert_allclose(rep.forces[:, 2], MASS * G / 4, rtol=1e-3)
+    rep = solver.solve(HOME_FEET, (True,) * 4, b, capacity=cap)
+    assert rep.forces[3, 2] == pytest.approx(bound, abs=1e-2)
+    rep = solver.solve(HOME_FEET, (True,) * 4, b)
+    np.testing.assert_allclose(rep.forces[:, 2], MASS * G / 4, rtol=1e-3)
+
+
+def test_forces_are_the_solver_result() -> None:
+    """The returned forces are ProxSuite's current result (read through views cached at
+    construction) times force_scale, in the stance legs' slots."""
+    solver = ForceDistributionQP()
+    rng = np.random.default_rng(5)
+    for _ in range(40):
+        feet, mask, b = random_problem(rng)
+        rep = solver.solve(feet, mask, b)
+        assert rep.status == "solved"
+        qp = solver.qp_object(mask)
+        np.testing.assert_array_equal(stacked(rep.forces, mask),
+                                      np.asarray(qp.results.x) * solver.params.force_scale)
+        assert rep.iterations == qp.results.info.iter
+        np.testing.assert_array_equal(rep.forces[[not m for m in mask]], 0.0)
+
+
 def test_zero_stance() -> None:
     rep = ForceDistributionQP().solve(HOME_FEET, (False,) * 4, np.ones(6))
     assert rep.status == "no_stance" and rep.n_stance == 0

@@ -15,13 +15,15 @@ about body z; on a slope with the torso pitched to the slope (§2.3.5) this appr
 slope normal).
 
 Solver: one ProxSuite dense QP per stance set (the 15 non-empty masks), built and
-initialised once in the constructor; each tick only H, g and the f_z upper bounds are
-updated and the solve is warm-started from the previous result of that stance set's QP, so
-a trot's alternating diagonal pairs each keep their own duals and active set (measured on
-the bench_qp.py problems: with one QP per stance count every pair switch was a cold solve
-of 11-13 iterations, 60 % of the slowest 1 % of solves). For conditioning the QP is solved for
-y = x / force_scale (forces of order 1). The hot path allocates no numpy arrays apart from
-what the proxsuite binding does internally.
+initialised once in the constructor. Each tick passes ProxSuite H and g, and the f_z upper
+bounds only when one moved (touch-down capacity ramp), and warm-starts from the previous
+result of that stance set's QP, so a trot's alternating diagonal pairs each keep their own
+duals and active set (measured on the bench_qp.py problems: with one QP per stance count
+every pair switch was a cold solve of 11-13 iterations, 60 % of the slowest 1 % of
+solves). For conditioning the QP is solved for y = x / force_scale (forces of order 1).
+The hot path allocates no numpy arrays apart from what the proxsuite binding does
+internally; A and S A are scattered from the foot positions by precomputed indices, and the
+result is read through views of the solver's memory taken once.
 
 The duality-gap check is on: without it a warm start survives a bound-only change with
 stale multipliers (0 iterations, wrong forces). A solve is cold (no initial guess) on the
@@ -82,6 +84,7 @@ FRAME_YAW = "yaw"
 FRAME_BODY = "body"
 _PQ = _load_proxsuite().proxqp
 _SOLVED = _PQ.QPSolverOutput.PROXQP_SOLVED
+_SOLVED_NAME = _SOLVED.name
 _ROWS_PER_FOOT = 5  # 4 pyramid faces + the f_z bounds
 _LO = -np.inf
 
@@ -182,20 +185,46 @@ class _Problem:
         m = 3 * n
         self.n = n
         self.legs = legs
-        self.a = np.zeros((6, m))  # geometry A (eq. 7-9)
+        # A (eq. 7-9) and S A in one buffer, so that one scatter writes both.
+        s_diag = np.asarray(p.s_diag, dtype=float)
+        self.asa = np.zeros((2, 6, m))
+        self.a, self.sa = self.asa[0], self.asa[1]
+        self.a_t = self.a.T  # view
         for j in range(n):
             self.a[0:3, 3 * j:3 * j + 3] = np.eye(3)
-        self.sa = np.zeros((6, m))
-        self.h = np.zeros((m, m))
+            self.sa[0:3, 3 * j:3 * j + 3] = np.diag(s_diag[:3])
+        # Torque rows of A and S A as a signed gather of the foot coordinates: per foot
+        # [p]x = [[0, -pz, py], [pz, 0, -px], [-py, px, 0]].
+        src, dst, sign = [], [], []
+        for j, leg in enumerate(legs):
+            k = 3 * j
+            for row, col, coord, sgn in ((3, 1, 2, -1.0), (3, 2, 1, 1.0), (4, 0, 2, 1.0),
+                                         (4, 2, 0, -1.0), (5, 0, 1, -1.0), (5, 1, 0, 1.0)):
+                for plane, scale in ((0, 1.0), (1, s_diag[row])):
+                    src.append(3 * leg + coord)
+                    dst.append((plane * 6 + row) * m + k + col)
+                    sign.append(sgn * scale)
+        self.a_src = np.array(src, dtype=np.intp)  # flat index into feet (4, 3)
+        self.a_dst = np.array(dst, dtype=np.intp)  # flat index into asa
+        self.a_sign = np.array(sign)
+        self.asa_flat = self.asa.reshape(-1)
+        self.p_buf = np.zeros(len(src))
+        # H and g in one buffer: one reduction checks both for non-finite values.
+        self.hg = np.zeros(m * m + m)
+        self.h = self.hg[:m * m].reshape(m, m)
+        self.g = self.hg[m * m:]
+        self.ones_hg = np.ones(self.hg.size)
         self.h_diag = self.h.reshape(-1)[:: m + 1]  # view on the diagonal
         self.w = np.tile(np.asarray(p.w_diag, dtype=float), n)
-        self.g = np.zeros(m)
-        self.x = np.zeros(m)  # scaled solution
         self.xf = np.zeros(m)  # returned forces, stacked [N]
+        self.fidx = np.array([3 * leg + k for leg in legs for k in range(3)], dtype=np.intp)
         self.r = np.zeros(6)
         c = np.zeros((_ROWS_PER_FOOT * n, m))
         lo = np.full(_ROWS_PER_FOOT * n, _LO)
-        self.u = np.zeros(_ROWS_PER_FOOT * n)
+        self.u = np.zeros(_ROWS_PER_FOOT * n)  # as last passed to ProxSuite
+        self.u_full = False  # every f_z bound at f_max (capacity 1): u is known unchanged
+        self.u_last = [p.f_max / p.force_scale] * n  # u's f_z rows, as Python floats
+        self.u_dirty = False  # u differs from what ProxSuite has (not yet passed to update)
         fs = p.force_scale
         for j in range(n):
             r0, cx = _ROWS_PER_FOOT * j, 3 * j
@@ -221,30 +250,29 @@ class _Problem:
         # Initialise once on the nominal problem: feet under the COM corners, weight share.
         feet = np.array([[0.5, -0.3, -0.8], [0.5, 0.3, -0.8], [-0.5, -0.3, -0.8],
                          [-0.5, 0.3, -0.8]])
-        self.fill_a(feet, legs)
-        b = np.array([0.0, 0.0, 3.0, 0.0, 0.0, 0.0])
-        self.fill_hg(np.asarray(p.s_diag, dtype=float)[:, None], b)
+        self.fill_a(feet)
+        self.fill_hg(np.array([0.0, 0.0, -3.0, 0.0, 0.0, 0.0]))
         self.qp.init(self.h, self.g, None, None, self.c, lo, self.u)
         self.qp.solve()
+        # Views into the solver's own result memory (fixed size: never reallocated), read
+        # after each solve without re-wrapping.
+        self.res_x = self.qp.results.x
+        self.info = self.qp.results.info
         self.warm = False  # True after a good solve of this stance set: warm-start from it
 
-    def fill_a(self, feet: np.ndarray, legs) -> None:
-        """Torque rows of A: [p_j]x for each stance foot (positions relative to the COM)."""
-        a = self.a
-        for j, leg in enumerate(legs):
-            px, py, pz = float(feet[leg, 0]), float(feet[leg, 1]), float(feet[leg, 2])
-            k = 3 * j
-            a[3, k + 1], a[3, k + 2] = -pz, py
-            a[4, k + 0], a[4, k + 2] = pz, -px
-            a[5, k + 0], a[5, k + 1] = -py, px
+    def fill_a(self, feet: np.ndarray) -> None:
+        """Torque rows of A and S A: [p_j]x for each stance foot (positions relative to the
+        COM); feet is a float ndarray (4, 3)."""
+        feet.take(self.a_src, out=self.p_buf)  # the method: np.take() is 2x slower here
+        np.multiply(self.p_buf, self.a_sign, out=self.p_buf)
+        self.asa_flat[self.a_dst] = self.p_buf
 
-    def fill_hg(self, s_col: np.ndarray, b_scaled: np.ndarray) -> None:
-        """H = A^T S A + W, g = -A^T S b (the 1/2 x^T H x + g^T x form, factor 2 dropped)."""
-        np.multiply(s_col, self.a, out=self.sa)
-        np.matmul(self.a.T, self.sa, out=self.h)
+    def fill_hg(self, neg_b_scaled: np.ndarray) -> None:
+        """H = A^T S A + W, g = -A^T S b (the 1/2 x^T H x + g^T x form, factor 2 dropped);
+        takes -b (scaled). np.dot: faster than np.matmul on these sizes."""
+        np.dot(self.a_t, self.sa, out=self.h)
         np.add(self.h_diag, self.w, out=self.h_diag)
-        np.matmul(b_scaled, self.sa, out=self.g)
-        np.negative(self.g, out=self.g)
+        np.dot(neg_b_scaled, self.sa, out=self.g)
 
 
 class ForceDistributionQP:
@@ -254,15 +282,16 @@ class ForceDistributionQP:
         self.params = params if params is not None else QpParams()
         self.params.validate()
         p = self.params
-        self._s_col = np.asarray(p.s_diag, dtype=float).reshape(6, 1)
         self._fs = float(p.force_scale)
-        self._inv_fs = 1.0 / self._fs
+        self._neg_inv_fs = -1.0 / self._fs
+        self._u_span = (p.f_max - p.f_min) / self._fs  # f_z upper bound: fmin + c span
+        self._u_min = p.f_min / self._fs
         # One problem per non-empty stance set (no stance foot: nothing to solve).
         self._problems: dict[tuple[bool, ...], _Problem] = {}
         for mask in itertools.product((False, True), repeat=4):
             if any(mask):
                 self._problems[mask] = _Problem(tuple(i for i in range(4) if mask[i]), p)
-        self._b_scaled = np.zeros(6)
+        self._neg_b_scaled = np.zeros(6)
         self._prev = np.zeros((4, 3))
         self._prev_mask: tuple[bool, ...] | None = None
         self._ticks_since_good = 0
@@ -271,6 +300,7 @@ class ForceDistributionQP:
         self.solve_count = 0
         self.cold_retries = 0  # warm solves that failed and were redone cold
         self.report = QpReport("no_stance", "not_run", 0.0, 0.0, 0, np.zeros((4, 3)), 0.0, 0, 0)
+        self._forces_flat = self.report.forces.reshape(-1)
 
     def qp_object(self, stance_mask) -> object:
         """The ProxSuite QP used for a stance set (4 booleans, not all False); the same
@@ -304,34 +334,41 @@ class ForceDistributionQP:
         forces.fill(0.0)
         mask = (bool(stance_mask[0]), bool(stance_mask[1]), bool(stance_mask[2]),
                 bool(stance_mask[3]))
-        legs = [i for i in range(4) if mask[i]]
-        n = len(legs)
-        rep.n_stance = n
         rep.iterations = 0
         rep.solve_time_us = 0.0
-        if n == 0:
+        prob = self._problems.get(mask)
+        if prob is None:
+            rep.n_stance = 0
             rep.status, rep.solver_status, rep.residual = "no_stance", "not_run", 0.0
             self._remember(mask, forces)
             rep.fallback_count = self.fallback_count
             rep.total_time_us = (time.perf_counter_ns() - t_start) * 1e-3
             return rep
-        prob = self._problems[mask]
-        p = self.params
-        prob.fill_a(feet, legs)
-        np.multiply(b, self._inv_fs, out=self._b_scaled)
-        prob.fill_hg(self._s_col, self._b_scaled)
-        span = (p.f_max - p.f_min) * self._inv_fs
-        fmin = p.f_min * self._inv_fs
-        for j, leg in enumerate(legs):
-            c = 1.0 if capacity is None else min(1.0, max(0.0, float(capacity[leg])))
-            prob.u[_ROWS_PER_FOOT * j + 4] = fmin + c * span
+        rep.n_stance = prob.n
+        if type(feet) is not np.ndarray or feet.dtype != np.float64:
+            feet = np.asarray(feet, dtype=np.float64)
+        prob.fill_a(feet)
+        np.multiply(b, self._neg_inv_fs, out=self._neg_b_scaled)
+        prob.fill_hg(self._neg_b_scaled)
+        if capacity is not None or not prob.u_full:  # else u is at f_max already
+            caps = capacity.tolist() if type(capacity) is np.ndarray else capacity
+            u_last = prob.u_last
+            full = True
+            for j, leg in enumerate(prob.legs):
+                c = 1.0 if caps is None else min(1.0, max(0.0, float(caps[leg])))
+                full = full and c == 1.0
+                v = self._u_min + c * self._u_span
+                if u_last[j] != v:
+                    u_last[j] = v
+                    prob.u[_ROWS_PER_FOOT * j + 4] = v
+                    prob.u_dirty = True
+            prob.u_full = full
 
         ok = False
-        finite_in = math.isfinite(float(prob.h.sum()) + float(prob.g.sum()))
         if self._inject > 0:
             self._inject -= 1
             rep.solver_status = "injected"
-        elif not finite_in:
+        elif not math.isfinite(float(np.dot(prob.hg, prob.ones_hg))):  # sum(H) + sum(g)
             rep.solver_status = "non_finite_input"
         else:
             cold = not prob.warm  # first use or after a failure: start afresh
@@ -346,50 +383,54 @@ class ForceDistributionQP:
             prob.warm = ok
         self.solve_count += 1
 
+        xf = prob.xf
         if ok:
             rep.status = "solved"
-            for j, leg in enumerate(legs):
-                forces[leg, 0] = prob.x[3 * j] * self._fs
-                forces[leg, 1] = prob.x[3 * j + 1] * self._fs
-                forces[leg, 2] = prob.x[3 * j + 2] * self._fs
+            self._forces_flat[prob.fidx] = xf
             self._remember(mask, forces)
         else:
             self.fallback_count += 1
-            self._fallback(prob, legs, mask, b if b_static is None else b_static, capacity)
+            self._fallback(prob, prob.legs, mask, b if b_static is None else b_static,
+                           capacity)
             self._ticks_since_good += 1
+            np.take(self._forces_flat, prob.fidx, out=xf)
         # Residual of the returned forces in physical units.
-        for j, leg in enumerate(legs):
-            prob.xf[3 * j:3 * j + 3] = forces[leg]
-        np.matmul(prob.a, prob.xf, out=prob.r)
+        np.dot(prob.a, xf, out=prob.r)
         np.subtract(prob.r, b, out=prob.r)
-        res = float(np.sqrt(np.dot(prob.r, prob.r)))
-        rep.residual = res if math.isfinite(res) else math.inf
+        res = float(np.dot(prob.r, prob.r))
+        rep.residual = math.sqrt(res) if math.isfinite(res) else math.inf
         rep.fallback_count = self.fallback_count
         rep.total_time_us = (time.perf_counter_ns() - t_start) * 1e-3
         return rep
 
     # ------------------------------------------------------------------ internals
     def _run(self, prob: _Problem, cold: bool, first: bool) -> bool:
-        """One ProxSuite solve (cold: no initial guess); fills report and prob.x."""
+        """One ProxSuite solve (cold: no initial guess); fills report and prob.xf [N]."""
         rep = self.report
         qp = prob.qp
         # ProxSuite applies the initial-guess mode in update() (a cold mode resets the
         # iterates and proximal parameters there), so set it before updating.
         if cold:
             qp.settings.initial_guess = _PQ.InitialGuess.NO_INITIAL_GUESS
-        qp.update(H=prob.h, g=prob.g, u=prob.u, update_preconditioner=False)
+        # H, g (always new) and u only when a bound moved since ProxSuite last got it;
+        # positional: (H, g, A, b, C, l, u, update_preconditioner).
+        qp.update(prob.h, prob.g, None, None, None, None, prob.u if prob.u_dirty else None,
+                  False)
+        prob.u_dirty = False
         t0 = time.perf_counter_ns()
         qp.solve()
         t1 = time.perf_counter_ns()
         if cold:
             qp.settings.initial_guess = _PQ.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
-        info = qp.results.info
+        info = prob.info
         us = (t1 - t0) * 1e-3
         rep.solve_time_us = us if first else rep.solve_time_us + us
-        rep.iterations = int(info.iter) if first else rep.iterations + int(info.iter)
-        rep.solver_status = info.status.name
-        np.copyto(prob.x, qp.results.x)  # results.x is a view into solver memory
-        return info.status == _SOLVED and math.isfinite(float(prob.x.sum()))
+        rep.iterations = info.iter if first else rep.iterations + info.iter
+        status = info.status
+        rep.solver_status = _SOLVED_NAME if status is _SOLVED else status.name
+        xf = prob.xf
+        np.multiply(prob.res_x, self._fs, out=xf)  # res_x: view into solver memory
+        return status is _SOLVED and math.isfinite(float(np.dot(xf, xf)))
 
     def _remember(self, mask: tuple[bool, ...], forces: np.ndarray) -> None:
         np.copyto(self._prev, forces)
