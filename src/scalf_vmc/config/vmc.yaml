@@ -58,6 +58,12 @@
         k_ix: 500.0
         k_iy: 500.0
         i_max: 300.0
+        # Not in eq. 10 either: an integral of the yaw-rate error. Without it the flying
+        # trot turned at 0.0984 rad/s for a 0.1 rad/s command (the "8", ROS graph), so a
+        # timed reversal came 0.085 rad late. 1000 N m/rad: 2 s integral time with k_omega.
+        # [N m/rad], [N m]
+        k_iomega: 1000.0
+        i_max_yaw: 200.0
 
       qp:                     # eq. 11
         # T2 S = diag{10, 10, 200, 10, 10, 10}. Kept: vertical force tracking first.

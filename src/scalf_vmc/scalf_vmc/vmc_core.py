@@ -219,7 +219,7 @@ class VmcCore:
         self._tau = np.zeros(12)
         self._tmp3 = np.zeros(3)
         self._v = np.zeros(3)
-        self._vint = np.zeros(2)  # integral of the (vx, vy) error, frame H [m]
+        self._vint = np.zeros(3)  # integral of the (vx, vy, yaw rate) error, H [m, rad]
 
     def reset(self) -> None:
         """Forget the stance history (the next compute() sets the gains without a ramp) and
@@ -229,7 +229,8 @@ class VmcCore:
 
     def _velocity_integral(self, tg: TorsoTargets, fb: TorsoFeedback, mask: list[bool],
                            dt: float) -> None:
-        """Integral of the horizontal velocity error, added to the wrench (frame H).
+        """Integrals of the horizontal velocity and yaw-rate errors, added to the wrench
+        (frame H).
 
         Only stance feet can apply it, so it integrates while a foot is in stance; it is
         clamped to +-i_max and scaled like the other velocity terms. It removes the static
@@ -238,12 +239,15 @@ class VmcCore:
         if any(mask) and dt > 0.0:
             self._vint[0] += dt * (tg.vx - fb.vx)
             self._vint[1] += dt * (tg.vy - fb.vy)
-            for i, k in ((0, gt.k_ix), (1, gt.k_iy)):
-                lim = gt.i_max / k if k > 0.0 else 0.0
+            self._vint[2] += dt * (tg.yaw_rate - fb.yaw_rate)
+            for i, k, i_max in ((0, gt.k_ix, gt.i_max), (1, gt.k_iy, gt.i_max),
+                                (2, gt.k_iomega, gt.i_max_yaw)):
+                lim = i_max / k if k > 0.0 else 0.0
                 self._vint[i] = min(lim, max(-lim, self._vint[i]))
         sc = tg.velocity_force_scale
         self._wrench[0] += sc * gt.k_ix * self._vint[0]
         self._wrench[1] += sc * gt.k_iy * self._vint[1]
+        self._wrench[5] += gt.k_iomega * self._vint[2]
 
     def compute(
         self,

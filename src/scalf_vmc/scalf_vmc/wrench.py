@@ -47,6 +47,8 @@ class TorsoGains:
     k_ix: float = 500.0  # not in eq. 10: integral of the vx error [N/m]
     k_iy: float = 500.0  # not in eq. 10: integral of the vy error [N/m]
     i_max: float = 300.0  # clamp of each integral force [N]
+    k_iomega: float = 1000.0  # not in eq. 10: integral of the yaw-rate error [N m/rad]
+    i_max_yaw: float = 200.0  # clamp of the yaw integral torque [N m]
 
 
 @dataclass
