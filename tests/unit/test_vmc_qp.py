@@ -265,13 +265,81 @@ def test_forces_are_the_solver_result() -> None:
     rng = np.random.default_rng(5)
     for _ in range(40):
         feet, mask, b = random_problem(rng)
+        retries = solver.cold_retries
         rep = solver.solve(feet, mask, b)
         assert rep.status == "solved"
         qp = solver.qp_object(mask)
         np.testing.assert_array_equal(stacked(rep.forces, mask),
                                       np.asarray(qp.results.x) * solver.params.force_scale)
-        assert rep.iterations == qp.results.info.iter
+        if solver.cold_retries == retries:  # else the sum of both solves
+            assert rep.iterations == qp.results.info.iter
         np.testing.assert_array_equal(rep.forces[[not m for m in mask]], 0.0)
+
+
+def _stress_sequence(seed: int, segments: int):
+    """Stance sets switching at random, touch-down capacity ramps 0 -> 1, wrenches drifting
+    towards large random targets (cone and bounds active): warm starts across big jumps."""
+    rng = np.random.default_rng(seed)
+    feet = HOME_FEET.copy()
+    base = gravity_compensation(MASS, G, 0.0, 0.0)
+    b = base.copy()
+    for _ in range(segments):
+        mask = MASKS[rng.integers(len(MASKS))]
+        cap = np.ones(4)
+        ramp = rng.random() < 0.6
+        if ramp:
+            cap[np.array(mask)] = 0.0
+        target = base + rng.normal(size=6) * [1500.0, 1500.0, 1500.0, 600.0, 600.0, 400.0]
+        for _ in range(int(rng.integers(20, 60))):
+            feet = np.clip(feet + rng.normal(size=(4, 3)) * 2e-3, HOME_FEET - 0.15,
+                           HOME_FEET + 0.15)
+            b = b + 0.1 * (target - b) + rng.normal(size=6) * 20.0
+            if ramp:
+                cap = np.minimum(1.0, cap + 0.1)
+            yield feet.copy(), mask, b.copy(), cap.copy()
+
+
+def _reference(params: QpParams, feet, mask, b, cap) -> np.ndarray:
+    """The same QP solved by a fresh ProxSuite object, cold, to 1e-9 kN [N]."""
+    legs = [i for i in range(4) if mask[i]]
+    a = build_a(feet, mask)
+    n = len(legs)
+    h = a.T @ np.diag(params.s_diag) @ a + np.diag(np.tile(params.w_diag, n))
+    g = -a.T @ np.diag(params.s_diag) @ (b / 1000.0)
+    c = np.zeros((5 * n, 3 * n))
+    lo, up = np.full(5 * n, -1e20), np.zeros(5 * n)
+    for j, leg in enumerate(legs):
+        c[5 * j:5 * j + 4, 3 * j:3 * j + 3] = [[1, 0, -params.mu], [-1, 0, -params.mu],
+                                               [0, 1, -params.mu], [0, -1, -params.mu]]
+        c[5 * j + 4, 3 * j + 2] = 1.0
+        lo[5 * j + 4] = params.f_min / 1000.0
+        up[5 * j + 4] = (params.f_min + cap[leg] * (params.f_max - params.f_min)) / 1000.0
+    qp = qp_mod._PQ.dense.QP(3 * n, 0, 5 * n)
+    qp.settings.eps_abs = 1e-9
+    qp.settings.check_duality_gap = True
+    qp.settings.eps_duality_gap_abs = 1e-9
+    qp.init(h, g, None, None, c, lo, up)
+    qp.solve()
+    assert qp.results.info.status == qp_mod._SOLVED
+    return np.asarray(qp.results.x) * 1000.0
+
+
+def test_warm_starts_match_cold_reference_under_stress() -> None:
+    """Warm-started solves across random stance switches and capacity ramps match a cold
+    reference solve within 0.05 N. ProxSuite reports PROXQP_SOLVED for some warm starts
+    whose duals are stale (a pyramid face with a negative multiplier, an f_z bound
+    multiplier of the wrong sign): up to hundreds of newtons off before the duals check
+    rejected them and re-solved cold; the check is exercised here (rejected_solves > 0)."""
+    params = QpParams()
+    solver = ForceDistributionQP(params)
+    worst = 0.0
+    for feet, mask, b, cap in _stress_sequence(11, 60):
+        rep = solver.solve(feet, mask, b, capacity=cap)
+        assert rep.status == "solved", rep.solver_status
+        ref = _reference(params, feet, mask, b, cap)
+        worst = max(worst, float(np.abs(stacked(rep.forces, mask) - ref).max()))
+    assert worst < 0.05, worst
+    assert solver.rejected_solves > 0
 
 
 def test_zero_stance() -> None:

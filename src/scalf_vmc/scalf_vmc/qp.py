@@ -25,6 +25,20 @@ The hot path allocates no numpy arrays apart from what the proxsuite binding doe
 internally; A and S A are scattered from the foot positions by precomputed indices, and the
 result is read through views of the solver's memory taken once.
 
+Accuracy: ProxSuite's stopping test (primal and dual residual <= eps_abs, duality gap <=
+eps_duality_gap_abs) is not enough for warm starts here. The cost is nearly flat along the
+internal forces between the feet (only W = 0.1 per kN^2 there), so the default gap
+tolerance 1e-4 admits ~0.1 N errors, and ProxSuite's gap leaves out the multipliers of rows
+it does not count as active: a pyramid face (bound 0) with a negative multiplier, or an f_z
+bound multiplier whose sign names the other bound, passes as PROXQP_SOLVED with the forces
+of a wrong active set (measured against DAQP: up to 28 N on a recorded turning trot, 670 N
+on a synthetic stress sequence). So the gap tolerance is 1e-6 and `duals_consistent`
+rejects such results (re-solved cold: `rejected_solves`, `cold_retries`). The primal
+proximal parameter is 1e-7 (ProxSuite's own refactor_rho_threshold; the default 1e-6 took
+one more iteration on most warm solves) and the inequality dual one is reset to 1e-3 every
+tick (fewer iterations on the touch-down ramps). Measured on bench_qp.py's problems: max
+|f - f_DAQP| 0.0076 -> 0.0006 N, median iterations 2 -> 1.
+
 The duality-gap check is on: without it a warm start survives a bound-only change with
 stale multipliers (0 iterations, wrong forces). A solve is cold (no initial guess) on the
 first use of a stance set and after a failure of its QP; a warm solve that does not reach
@@ -87,6 +101,12 @@ _SOLVED = _PQ.QPSolverOutput.PROXQP_SOLVED
 _SOLVED_NAME = _SOLVED.name
 _ROWS_PER_FOOT = 5  # 4 pyramid faces + the f_z bounds
 _LO = -np.inf
+# ProxSuite internals (module docstring, "Accuracy"), in the solved units (force_scale):
+_RHO = 1e-7  # primal proximal parameter (ProxSuite default 1e-6; its refactor_rho_threshold)
+_EPS_GAP = 1e-6  # duality-gap tolerance (ProxSuite default 1e-4)
+_MU_IN = 1e-3  # inequality dual proximal parameter, reset every tick (ProxSuite default 1e-1)
+_Z_SIGN_TOL = 1e-6  # a pyramid-face multiplier below -this is a sign error
+_COMP_TOL = 1e-5  # f_z-bound complementarity sum z (bound - f_z) above this: stale duals
 
 
 
@@ -246,6 +266,10 @@ class _Problem:
         # stale multiplier keeps the dual residual at 0 and ProxSuite would accept the old
         # iterate in 0 iterations; the duality gap exposes the broken complementarity.
         st.check_duality_gap = True
+        st.eps_duality_gap_abs = _EPS_GAP
+        st.eps_duality_gap_rel = 0.0
+        st.default_rho = _RHO
+        st.default_mu_in = _MU_IN
         st.initial_guess = _PQ.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
         # Initialise once on the nominal problem: feet under the COM corners, weight share.
         feet = np.array([[0.5, -0.3, -0.8], [0.5, 0.3, -0.8], [-0.5, -0.3, -0.8],
@@ -257,8 +281,28 @@ class _Problem:
         # Views into the solver's own result memory (fixed size: never reallocated), read
         # after each solve without re-wrapping.
         self.res_x = self.qp.results.x
+        self.res_z = self.qp.results.z
         self.info = self.qp.results.info
+        self.l_fz = p.f_min / fs
         self.warm = False  # True after a good solve of this stance set: warm-start from it
+
+    def duals_consistent(self) -> bool:
+        """The check ProxSuite's stopping test lacks (module docstring, "Accuracy"): every
+        pyramid-face multiplier >= 0 and each f_z bound's multiplier z matched to the bound
+        its sign names (z > 0: upper, z < 0: lower), sum z (bound - f_z) <= _COMP_TOL."""
+        z = self.res_z.tolist()
+        fz = self.res_x.tolist()
+        u = self.u_last
+        comp = 0.0
+        for j in range(self.n):
+            r = _ROWS_PER_FOOT * j
+            if min(z[r], z[r + 1], z[r + 2], z[r + 3]) < -_Z_SIGN_TOL:
+                return False
+            zj = z[r + 4]
+            term = zj * ((u[j] if zj > 0.0 else self.l_fz) - fz[3 * j + 2])
+            if term > 0.0:
+                comp += term
+        return comp <= _COMP_TOL
 
     def fill_a(self, feet: np.ndarray) -> None:
         """Torque rows of A and S A: [p_j]x for each stance foot (positions relative to the
@@ -299,6 +343,7 @@ class ForceDistributionQP:
         self.fallback_count = 0
         self.solve_count = 0
         self.cold_retries = 0  # warm solves that failed and were redone cold
+        self.rejected_solves = 0  # PROXQP_SOLVED results rejected by duals_consistent()
         self.report = QpReport("no_stance", "not_run", 0.0, 0.0, 0, np.zeros((4, 3)), 0.0, 0, 0)
         self._forces_flat = self.report.forces.reshape(-1)
 
@@ -412,10 +457,11 @@ class ForceDistributionQP:
         # iterates and proximal parameters there), so set it before updating.
         if cold:
             qp.settings.initial_guess = _PQ.InitialGuess.NO_INITIAL_GUESS
-        # H, g (always new) and u only when a bound moved since ProxSuite last got it;
-        # positional: (H, g, A, b, C, l, u, update_preconditioner).
+        # H, g (always new) and u only when a bound moved since ProxSuite last got it, and
+        # mu_in reset; positional: (H, g, A, b, C, l, u, update_preconditioner, rho, mu_eq,
+        # mu_in).
         qp.update(prob.h, prob.g, None, None, None, None, prob.u if prob.u_dirty else None,
-                  False)
+                  False, None, None, _MU_IN)
         prob.u_dirty = False
         t0 = time.perf_counter_ns()
         qp.solve()
@@ -428,9 +474,15 @@ class ForceDistributionQP:
         rep.iterations = info.iter if first else rep.iterations + info.iter
         status = info.status
         rep.solver_status = _SOLVED_NAME if status is _SOLVED else status.name
+        if status is not _SOLVED:
+            return False
+        if not prob.duals_consistent():
+            rep.solver_status = "PROXQP_SOLVED_INCONSISTENT_DUALS"
+            self.rejected_solves += 1
+            return False
         xf = prob.xf
         np.multiply(prob.res_x, self._fs, out=xf)  # res_x: view into solver memory
-        return status is _SOLVED and math.isfinite(float(np.dot(xf, xf)))
+        return math.isfinite(float(np.dot(xf, xf)))
 
     def _remember(self, mask: tuple[bool, ...], forces: np.ndarray) -> None:
         np.copyto(self._prev, forces)
