@@ -286,12 +286,12 @@ class _Problem:
         self.l_fz = p.f_min / fs
         self.warm = False  # True after a good solve of this stance set: warm-start from it
 
-    def duals_consistent(self) -> bool:
+    def duals_consistent(self, fz: list[float]) -> bool:
         """The check ProxSuite's stopping test lacks (module docstring, "Accuracy"): every
         pyramid-face multiplier >= 0 and each f_z bound's multiplier z matched to the bound
-        its sign names (z > 0: upper, z < 0: lower), sum z (bound - f_z) <= _COMP_TOL."""
+        its sign names (z > 0: upper, z < 0: lower), sum z (bound - f_z) <= _COMP_TOL.
+        fz: the solution x as a list."""
         z = self.res_z.tolist()
-        fz = self.res_x.tolist()
         u = self.u_last
         comp = 0.0
         for j in range(self.n):
@@ -476,13 +476,15 @@ class ForceDistributionQP:
         rep.solver_status = _SOLVED_NAME if status is _SOLVED else status.name
         if status is not _SOLVED:
             return False
-        if not prob.duals_consistent():
+        x = prob.res_x.tolist()  # res_x: view into solver memory
+        if not math.isfinite(sum(x)):
+            return False
+        if not prob.duals_consistent(x):
             rep.solver_status = "PROXQP_SOLVED_INCONSISTENT_DUALS"
             self.rejected_solves += 1
             return False
-        xf = prob.xf
-        np.multiply(prob.res_x, self._fs, out=xf)  # res_x: view into solver memory
-        return math.isfinite(float(np.dot(xf, xf)))
+        np.multiply(prob.res_x, self._fs, out=prob.xf)
+        return True
 
     def _remember(self, mask: tuple[bool, ...], forces: np.ndarray) -> None:
         np.copyto(self._prev, forces)
