@@ -26,7 +26,10 @@
     k_yi: 0.5                   # not in the paper: placement integral gain in y [-]: the
                                 # foot steps by k_yi * integral of (vy - vy_d); it removes
                                 # the lateral error in turns (the "8", docs/results.md)
-    placement_integral_max: 0.10  # [m] limit of each integral placement offset
+    placement_integral_max: 0.05  # [m] limit of each integral placement offset
+    placement_integral_band: 0.08  # [m/s] integrate only while |v - v_d| is below this: a
+                                # push is eq. 2's job (with 0.15 the integral wound up in
+                                # the pendulum strike: recovery 1.4 -> 2.4 s, harness)
     raibert_time: "stance"      # T_f of eq. 2: "stance" = t_stand (symmetric stance sweep,
                                 # Raibert) or "swing" = t_swing (paper's wording)
     placement_freeze_phase: 0.8  # chosen: swing phase after which the target is frozen

@@ -160,7 +160,8 @@ class PlannerConfig:
     k_yv: float = 0.35                  # k_yv [s], eq. 2 in y
     k_xi: float = 0.0                   # not in eq. 2: placement integral gain in x [-]
     k_yi: float = 0.5                   # not in eq. 2: placement integral gain in y [-]
-    placement_integral_max: float = 0.10  # [m] |k_i * integral| limit per axis
+    placement_integral_max: float = 0.05  # [m] |k_i * integral| limit per axis
+    placement_integral_band: float = 0.08  # [m/s] integrate only while |v - v_d| is below
     raibert_time: str = "stance"        # T_f of eq. 2: "stance" (t_stand) or "swing"
     placement_freeze_phase: float = 0.8  # swing phase after which the target is frozen
     max_step_x: float = 0.35            # [m] |touch-down x - neutral| limit
@@ -210,6 +211,7 @@ class PlannerConfig:
         if not 0.0 < self.placement_freeze_phase <= 1.0:
             raise ValueError("PlannerConfig: placement_freeze_phase must be in (0, 1]")
         for name in ("swing_height", "k_xv", "k_yv", "k_xi", "k_yi", "placement_integral_max",
+                     "placement_integral_band",
                      "max_step_x", "max_step_y",
                      "terrain_pitch_max", "terrain_filter_time", "terrain_min_dx"):
             if getattr(self, name) < 0.0:
@@ -377,7 +379,9 @@ class PlannerCore:
                             v_des: tuple[float, float], dt: float) -> np.ndarray:
         """Integral term of the foot placement (not in eq. 2): (k_xi, k_yi) times the
         integral of the torso's horizontal velocity error v - v_d, each axis limited to
-        +-placement_integral_max [m]; reset while standing and without an estimate.
+        +-placement_integral_max [m], integrated only while the error is within
+        +-placement_integral_band (a push is eq. 2's job); reset while standing and
+        without an estimate.
 
         Eq. 2's proportional term leaves a static error wherever a steady placement offset
         is needed: in a turn (yaw 0.1 rad/s at 0.5 m/s, flying trot) a +0.1 m/s lateral
@@ -386,8 +390,10 @@ class PlannerCore:
         if odom_state is None or int(gs.gait) == 0:
             self._vint[:] = 0.0
             return np.zeros(2)
-        self._vint[0] += dt * (float(v_meas[0]) - v_des[0])
-        self._vint[1] += dt * (float(v_meas[1]) - v_des[1])
+        for i in range(2):  # a push or a transient is eq. 2's job: no wind-up from it
+            err = float(v_meas[i]) - v_des[i]
+            if abs(err) <= c.placement_integral_band:
+                self._vint[i] += dt * err
         out = np.zeros(2)
         for i, k in ((0, c.k_xi), (1, c.k_yi)):
             if k > 0.0:  # anti-windup: the integral stops where its offset is limited
