@@ -1,26 +1,18 @@
 # Hand-written notes merged into docs/results.md by scripts/results.sh ({scenario: text}).
 # They explain the numbers of the latest runs: update them when the numbers change.
 eight_shape: >
-  Fails: the torso crosses the start x at the end of the 8 with y = +0.255 m, 0.155 m short
-  of the 0.10 m goal and 0.016 m worse than the paper's -0.239 m. Not the estimator (the
-  paper's main suspect): /odom agrees with ground truth within 5.7 cm over the whole 8 and
-  its mean velocities match ground truth within 0.002 m/s per circle. It is the controller's
-  lateral velocity tracking while turning: in the first, anticlockwise circle (vy +0.1 m/s,
-  yaw +0.1 rad/s) the robot makes vy +0.041 m/s (59 % short), in the second, clockwise one
-  -0.104 m/s; forward speed (0.501 m/s) and yaw rate (0.0975 / -0.0999 rad/s) track. The
-  too-small first circle leaves the robot about 0.2 m to the left (0.21 m in the in-process
-  harness), which the second does not undo. In-process harness, 25 s flying trots from a
-  stand (mean after 8 s): vy command 0.1 alone gives 0.075 / -0.078 m/s; yaw 0.1 rad/s
-  alone drifts outward, vy -0.039 / +0.037 m/s; both give +0.044 / -0.045 m/s, so the stack
-  is mirror-symmetric and the second circle's -0.104 m/s comes from the history of the
-  first (not explained yet). With the VMC's velocity integral switched off (i_max ~ 0) the
-  combined command gives vy 0.072 m/s (vx drops to 0.476 m/s); raising i_max to 1500 N
-  changes nothing, so the integral is not saturating but working against the lateral
-  motion in a turn: that, and a centripetal feed-forward (m v wz = 15 N here), are where to
-  look next. The reversal is timed at 65.3 s, when the torso is back at its start x (the
-  crossing time measured in the in-process harness; the paper reverses by timer and body
-  position), so the commanded path plotted (the integrated /cmd_vel) does not close: the
-  robot turns a little slower (0.0975 rad/s) than commanded.
+  Passes: the torso crosses the start x at the end of the 8 with y = 0.040 m (goal 0.10 m,
+  paper -0.239 m). The circles track: vy +0.098 / -0.097 m/s for +-0.1 and yaw rate 0.0997 /
+  -0.0990 rad/s for +-0.1 (segment means, ground truth). Two controller terms that are not
+  in the paper did it (docs/architecture.md §5): an integral in the foot placement (planner
+  k_yi 0.5, only within 0.08 m/s of the command, at most 0.05 m) and an integral of the
+  yaw-rate error in the VMC (k_iomega 1000 N m/rad). Before them the first circle made vy
+  +0.041 m/s for +0.1 and turned at 0.0975 rad/s, and the return error was 0.255 m. The
+  reversal is by timer after one commanded circle (2 pi / 0.1 = 62.83 s after the first
+  command at 0.5 s; the paper reverses by timer and body position). The figure is
+  sensitive: the same 8 with the placement integral limited to 0.10 m and integrating within
+  0.15 m/s returned within 0.002 m, but that integral wound up in the pendulum strike
+  (recovery 2.4 s in the in-process harness), so the limits were tightened.
 pendulum_impact: >
   Recovery 1.4 s against the paper's about 4 s, and a 5.8 deg tilt against about 10 deg
   (same 60 kg mass and 1.4 m pivot; the paper gives no release angle, ours is 60 deg, which
@@ -31,19 +23,21 @@ pendulum_impact: >
   scenario strikes it at 2.5 m/s. The tilt differs by a few hundredths of a degree between
   runs (the gait requests land within a few ticks of their time), the recovery time did not.
 slope_30deg: >
-  30 deg up and down passes at a 0.3 m/s command (the robot climbs at about 0.2 m/s; the
-  torso pitch reached -21 deg on the way up and +29 deg on the way down, and the roll once
-  17.7 deg on the way down: not a comfortable margin). Faster fails:
-  at 0.6 m/s the front feet stub the ramp at its foot, the robot stalls and rolls over
-  (in-process harness: the same with k_terrain_pitch 1.0, swing height 0.25 m,
-  k_swing_pitch 1.0 or late_touchdown_wait 0.1 s); 25 deg and 20 deg pass at 0.6 m/s. No
-  parameter was changed for this run.
+  30 deg up and down passes at a 0.3 m/s command, to x = 11.58 m, but the margin is thin:
+  with an earlier build of this session (the placement integral integrating within 0.15 m/s)
+  the robot fell at 32 s on the down ramp, with and without the two new integrals
+  (k_yi 0, k_iomega 0 as scenario params), and the in-process harness falls on the down ramp
+  too. The event times land within a few ticks of their t, and that alone can change the
+  outcome here. Faster fails: at 0.6 m/s the front feet stub the ramp at its foot, the robot
+  stalls and rolls over (in-process harness: the same with k_terrain_pitch 1.0, swing
+  height 0.25 m, k_swing_pitch 1.0 or late_touchdown_wait 0.1 s); 25 deg and 20 deg pass
+  at 0.6 m/s. The down ramp is where to work next (swing timing and the pitch target).
 top_speed_trot: >
   2.50 m/s at the 2.5 m/s command, 25 % above the paper's 2.0 m/s at 1.5 Hz. The gait FSM
   clamps the trot command at trot_vx_max 2.6 m/s. An earlier in-process measurement gave
   2.43 m/s for the same command (not investigated: different windows and event timing).
 top_speed_flying_trot: >
-  3.80 m/s at the 4.0 m/s command (the FSM's flying_trot_vx_max), 19 % above the paper's
+  3.82 m/s at the 4.0 m/s command (the FSM's flying_trot_vx_max), 19 % above the paper's
   3.2 m/s. A 4.5 m/s command fell in the in-process harness, so 4.0 is the limit.
 transitions: >
   Trot -> flying trot -> trot on manual requests, flight phases only in flying trot (Fig. 11
