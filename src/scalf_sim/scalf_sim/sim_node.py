@@ -230,11 +230,13 @@ class SimNode(Node):
         self.m_range.max_range = 10.0
 
     def _publish(self) -> None:
-        """Publish every sensor topic for the current tick: the estimator's inputs first (the
-        critical path of a lockstep tick is sim -> estimator -> VMC -> sim), then /clock,
-        ground truth and the range."""
+        """Publish every topic of the current tick: /clock first (the recorder stamps each
+        message with the newest /clock), then the estimator's inputs (the critical path of
+        a lockstep tick is sim -> estimator -> VMC -> sim), then ground truth and range."""
         t_ns = self.tick * self.period_ns
         self.last_pub_wall = time.monotonic()
+        ns_to_stamp(t_ns, self.m_clock.clock)
+        self.pub_clock.publish(self.m_clock)
         q, qd, eff = self.core.joint_state()
         ns_to_stamp(t_ns, self.m_js.header.stamp)
         self.m_js.position = q.tolist()
@@ -265,8 +267,6 @@ class SimNode(Node):
         self.pub_js.publish(self.m_js)
         self.pub_imu.publish(self.m_imu)
         self.pub_fc.publish(self.m_fc)
-        ns_to_stamp(t_ns, self.m_clock.clock)
-        self.pub_clock.publish(self.m_clock)
         gt = self.core.ground_truth()
         m = self.m_gt
         ns_to_stamp(t_ns, m.header.stamp)
