@@ -9,6 +9,7 @@
 #   --skip LIST    comma list of: lockstep, realtime, qp, inprocess, profile
 #   --out DIR      results, logs and bags (default out/bench)
 #   --doc FILE     the Markdown report (default docs/benchmarks.md)
+#   --merge        keep the skipped sections from the previous OUT/results.json
 # The full run takes about 15-20 min on 2 cores. Run it on an otherwise idle machine: the
 # graph uses both cores, and every figure states the load average it was measured at.
 set -euo pipefail

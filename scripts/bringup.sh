@@ -8,9 +8,9 @@
 #                  time on a loaded machine); default: realtime (wall-clock pacing)
 #   --record DIR   record every topic to the MCAP bag DIR (must not exist; scripts/record.sh)
 #   --world NAME   flat | slope | rough | pendulum | block (default flat)
-#   --rate HZ      control rate of the sim and the controllers (default: 200 in realtime,
-#                  the fastest this 2-core machine holds with < 1 % missed deadlines, see
-#                  docs/benchmarks.md; 500 in lockstep)
+#   --rate HZ      control rate of the sim and the controllers (default: 100 in realtime,
+#                  the fastest this 2-core machine holds with < 1 % missed deadlines in
+#                  every run, see docs/benchmarks.md; 500 in lockstep)
 #   --viewer       MuJoCo passive viewer (needs a display)
 #   --logs DIR     node logs (default out/bringup)
 #   --domain ID    ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID, else 0)
@@ -45,7 +45,7 @@ while [ $# -gt 0 ]; do
 done
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-0}"
 if [ -z "$rate" ] && [ "$mode" = realtime ]; then
-  rate=200
+  rate=100
 fi
 if [ -z "$nice" ]; then
   if [ "$mode" = realtime ]; then nice=10; else nice=0; fi
