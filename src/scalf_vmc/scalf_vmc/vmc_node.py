@@ -9,18 +9,17 @@ Gait inputs come from the previous tick: /gait_state (stance mask, gain ramps) a
 /leg_targets (swing foot targets, torso targets). With no gait FSM or planner running the VMC
 holds a stand. Once a source has been seen, lockstep determinism requires its message of
 tick k-1 before tick k is computed (with `expect_gait_inputs` also before its first message,
-from the first tick after a ready estimate: the FSM and the planner answer every such tick),
-and uses exactly that one (a source may already be a tick ahead). The VMC waits for it at
-most `input_wait` (wall), and after such a wait no longer waits for that source until it
-has caught up again. A source
+from the first tick after a ready estimate: the FSM and the planner answer every such tick);
+the VMC waits for it at most `input_wait` (wall), and
+after such a wait no longer waits for that source until it has caught up again. A source
 whose newest message is older than `input_timeout` (sim time) is stale: the VMC says so once
 and holds a stand with all four feet in stance; it never keeps walking blind. It follows the
 source again once its age is below half of `input_timeout`, and says so.
 
 The first command (which starts a lockstep run) waits until the graph the node sees has not
-changed for `start_settle`, every subscription is matched with every publisher of its topic
-and /joint_commands with every subscriber (at most `start_wait`, wall): a run started by a
-VMC launched last does not depend on discovery timing.
+changed for `start_settle` and every subscription is matched with every publisher of its
+topic (at most `start_wait`, wall): a run started by a VMC launched last does not depend on
+discovery timing.
 
 Before the estimator is ready (no ground contact yet) the legs are held at the stand pose by
 a joint PD (`StandSupervisor`). Once /torso_state has been seen, a tick whose /joint_states
@@ -146,7 +145,7 @@ class VmcNode(Node):
         self.pub_fd = self.create_publisher(ForceDistribution, "/force_distribution", RELIABLE)
         self.subs = {
             "/joint_states": self.create_subscription(
-                JointState, "/joint_states", self._on_joint_states, RELIABLE),
+                JointState, "/joint_states", lambda m: self._on(self.js, m), RELIABLE),
             "/torso_state": self.create_subscription(TorsoState, "/torso_state",
                                                      self._on_torso, RELIABLE),
             "/gait_state": self.create_subscription(GaitState, "/gait_state", self._on_gait,
@@ -203,14 +202,6 @@ class VmcNode(Node):
                 for k in [k for k in usable if k < max(usable)]:
                     del buf[k]
 
-    def _on_joint_states(self, msg: JointState) -> None:
-        """A tick re-sent by a sim still waiting for its answer gets the same command again:
-        the first answer can be lost when the sim matched /joint_commands late."""
-        if self.last_ns >= 0 and stamp_to_ns(msg.header.stamp) == self.last_ns:
-            self.pub_cmd.publish(self.cmd)
-            return
-        self._on(self.js, msg)
-
     def _on(self, buf: dict, msg) -> None:
         ns = stamp_to_ns(msg.header.stamp)
         if ns <= self.last_ns:
@@ -266,25 +257,22 @@ class VmcNode(Node):
         return (ns - stamp_to_ns(msg.header.stamp)) > limit * 1e9
 
     def _matched(self) -> bool:
-        """The graph this node sees has not changed for start_settle (wall), every
-        subscription is matched with every publisher of its topic in it and /joint_commands
-        with every subscriber, or start_wait has passed. The first command starts a
-        lockstep run: a gait source discovered or matched a few ticks later misses the
-        first gait ticks (measured: the FSM's /gait_state of the first ready tick, 0.07 s
-        sim after the start); a sim not yet matched misses the answer to tick 0."""
+        """The graph this node sees has not changed for start_settle (wall) and every
+        subscription is matched with every publisher of its topic in it, or start_wait has
+        passed. The first command starts a lockstep run: a gait source discovered or
+        matched a few ticks later misses the first gait ticks (measured: the FSM's
+        /gait_state of the first ready tick, 0.07 s sim after the start)."""
         if self.last_ns >= 0:
             return True
         now = time.monotonic()
         if self.start_since is None:
             self.start_since = now
         graph = (tuple(self.count_publishers(t) for t in self.subs),
-                 self.count_subscribers("/joint_commands"), tuple(sorted(self.get_node_names())))
+                 tuple(sorted(self.get_node_names())))
         if graph != self.start_graph:
             self.start_graph, self.settled_since = graph, now
         missing = [t for t, sub in self.subs.items()
                    if sub.get_publisher_count() < self.count_publishers(t)]
-        if self.pub_cmd.get_subscription_count() < self.count_subscribers("/joint_commands"):
-            missing.append("/joint_commands")  # the sim would miss the one answer to tick 0
         if not missing and now - self.settled_since >= self.p["start_settle"]:
             return True
         if now - self.start_since > self.p["start_wait"]:
