@@ -39,13 +39,30 @@ scalf_spawn() {
   SCALF_CHILD_NAMES+=("$name")
 }
 
-# True while any process of the child's process group is alive.
-_scalf_group_alive() { kill -0 -- "-$1" 2>/dev/null; }
+# True while any process of the child's process group is alive. A leader that has exited but
+# is not reaped yet (a zombie: kill -0 still succeeds on it) is reaped here with `wait`, so an
+# exited child never counts as running and never outlives the stop as a zombie.
+_scalf_group_alive() {
+  local pid="$1" stat=""
+  kill -0 -- "-$pid" 2>/dev/null || return 1
+  { read -r stat </proc/"$pid"/stat; } 2>/dev/null || true
+  stat="${stat##*) }"
+  if [ "${stat%% *}" = Z ]; then
+    wait "$pid" 2>/dev/null || true
+    kill -0 -- "-$pid" 2>/dev/null || return 1
+  fi
+  return 0
+}
 
 scalf_dead_children() {
-  local i
+  local i pid stat
   for i in "${!SCALF_CHILD_PIDS[@]}"; do
-    kill -0 "${SCALF_CHILD_PIDS[$i]}" 2>/dev/null || echo "${SCALF_CHILD_NAMES[$i]}"
+    pid="${SCALF_CHILD_PIDS[$i]}" stat=""
+    { read -r stat </proc/"$pid"/stat; } 2>/dev/null || true
+    stat="${stat##*) }"
+    if ! kill -0 "$pid" 2>/dev/null || [ "${stat%% *}" = Z ]; then
+      echo "${SCALF_CHILD_NAMES[$i]}"
+    fi
   done
 }
 

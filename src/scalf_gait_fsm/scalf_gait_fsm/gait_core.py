@@ -419,6 +419,8 @@ class _Sample:
     pitch: float
     vx: float
     vy: float
+    sum_roll: float = 0.0   # running totals of roll and pitch up to and including this
+    sum_pitch: float = 0.0  # sample [rad], for O(1) window means
 
 
 def _fluct(vals: Sequence[float]) -> float:
@@ -576,7 +578,12 @@ class GaitFsm:
         v = self._odom.lin_vel
         if self._monitor_start is None:
             self._monitor_start = t
-        self._samples.append(_Sample(t, roll, pitch, float(v[0]), float(v[1])))
+        s = self._samples
+        if s:
+            sr, sp = s[-1].sum_roll + roll, s[-1].sum_pitch + pitch
+        else:
+            sr, sp = roll, pitch
+        s.append(_Sample(t, roll, pitch, float(v[0]), float(v[1]), sr, sp))
         while self._samples and self._samples[0].t < t - self.cfg.steady_window - _EPS:
             self._samples.popleft()
 
@@ -613,12 +620,15 @@ class GaitFsm:
             # Attitude averaged over the last gait cycle, against the mean of the window
             # before it: a disturbance (a steady slope is not, and the stride's own
             # oscillation averages out).
-            ss = list(s)
-            last, before = ss[-n:], ss[:-n]
-            dp = abs(sum(x.pitch for x in last) / n - sum(x.pitch for x in before) / len(before))
+            # Sums from the running totals: O(1) per tick instead of O(window).
+            first, split, end = s[0], s[-n - 1], s[-1]
+            nb = len(s) - n
+            dp = abs((end.sum_pitch - split.sum_pitch) / n
+                     - (split.sum_pitch - first.sum_pitch + first.pitch) / nb)
             if dp > c.theta_limp:
                 return f"pitch deviation {dp:.3f} > theta_limp {c.theta_limp:.3f} rad"
-            dr = abs(sum(x.roll for x in last) / n - sum(x.roll for x in before) / len(before))
+            dr = abs((end.sum_roll - split.sum_roll) / n
+                     - (split.sum_roll - first.sum_roll + first.roll) / nb)
             if dr > c.theta_limr:
                 return f"roll deviation {dr:.3f} > theta_limr {c.theta_limr:.3f} rad"
         return ""
