@@ -85,7 +85,8 @@
         # Solver internals: forces solved in kN for conditioning; tolerance 1e-6 kN = 1 mN.
         force_scale: 1000.0
         eps_abs: 1.0e-6
-        # Warm solves take 0-5 iterations; the cap bounds a bad tick (fallback after it).
+        # Warm solves take 0-5 iterations in steady stance, up to about 11 on the ramp ticks
+        # after a stance change; the cap bounds a bad tick (fallback after it).
         max_iter: 200
         # Reuse the last good solution for at most 10 ticks (20 ms at 500 Hz), then the
         # static pinv split clipped into the cone.
