@@ -356,3 +356,40 @@ def test_core_does_not_import_rclpy() -> None:
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          env={"PYTHONPATH": ":".join(p for p in sys.path if p)})
     assert res.returncode == 0, res.stderr
+
+
+def test_terrain_cone_follows_the_slope() -> None:
+    """On a 30 deg down slope (terrain_pitch 0.52 rad), standing with the torso pitched
+    0.15 rad (the feet stay in reach): the forces hold the robot (m g up in the world) and
+    each foot's force is inside the pyramid about the slope normal (mu_x along the slope,
+    mu_y across).
+    Within the deadband the QP stays on world z: the result equals terrain_pitch 0."""
+    gains = VmcGains()
+    pitch = 0.15
+    q = standing_q(PARAMS.stand_height, pitch=pitch)
+    tg = TorsoTargets(pitch=pitch)
+    st = stand_state(pitch=pitch)
+    slope = replace(st, terrain_pitch=0.52)
+    _, rep = VmcCore(PARAMS, gains).compute(slope, q, np.zeros(12), ALL, torso_targets=tg,
+                                            dt=0.002)
+    assert rep.qp_status == "solved"
+    r = Attitude().update(quat_from_rpy(0.0, pitch, 0.0)).r_rp
+    f_world = (r @ rep.forces_body.T).T
+    np.testing.assert_allclose(f_world.sum(axis=0), [0.0, 0.0, MG], atol=5.0)
+    np.testing.assert_allclose(rep.forces, f_world, atol=1e-6)  # reported in H
+    tilt = 0.52 - gains.terrain_cone_deadband
+    c, s = np.cos(tilt), np.sin(tilt)
+    rt = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])  # terrain axes in H
+    f_t = f_world @ rt
+    assert np.all(np.abs(f_t[:, 0]) <= gains.terrain_mu_x * f_t[:, 2] + 1e-3)
+    assert np.all(np.abs(f_t[:, 1]) <= gains.terrain_mu_y * f_t[:, 2] + 1e-3)
+    # Gravity on the slope needs |f_x| / f_z = tan(tilt) in the terrain frame.
+    assert abs(f_t[:, 0].sum()) / f_t[:, 2].sum() == pytest.approx(np.tan(tilt), abs=0.02)
+    flat = VmcCore(PARAMS, gains).compute(st, q, np.zeros(12), ALL, torso_targets=tg,
+                                          dt=0.002)[0]
+    small = VmcCore(PARAMS, gains).compute(replace(st, terrain_pitch=0.04), q, np.zeros(12),
+                                           ALL, torso_targets=tg, dt=0.002)[0]
+    np.testing.assert_array_equal(flat, small)
+    off = VmcCore(PARAMS, replace(gains, terrain_cone_deadband=-1.0)).compute(
+        slope, q, np.zeros(12), ALL, torso_targets=tg, dt=0.002)[0]
+    np.testing.assert_array_equal(flat, off)

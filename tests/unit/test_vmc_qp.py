@@ -409,3 +409,24 @@ def test_warm_solve_timing_report(mask, capsys: pytest.CaptureFixture[str]) -> N
               f" p99 {np.percentile(solve_us, 99):.1f} us; whole QP tick median "
               f"{np.median(total_us):.1f} us, p99 {np.percentile(total_us, 99):.1f} us "
               f"({n_solves} solves, {wall:.2f} s)")
+
+
+def test_anisotropic_pyramid_per_solve() -> None:
+    """mu_xy widens the pyramid along x and narrows it along y for that solve: the result
+    meets the new bounds, equals a cold solve of the same problem, and a later solve
+    without mu_xy is back on the square pyramid (C reaches ProxSuite each time)."""
+    mask = (True, False, False, True)
+    b = np.array([1500.0, 300.0, 2900.0, 10.0, 20.0, 5.0])  # needs |f_x| > 0.55 f_z
+    qp = ForceDistributionQP()
+    square = qp.solve(HOME_FEET, mask, b).forces.copy()
+    assert max(abs(square[i, 0]) / square[i, 2] for i in (0, 3)) == pytest.approx(0.55, 1e-4)
+    wide = qp.solve(HOME_FEET, mask, b, mu_xy=(0.74, 0.28)).forces.copy()
+    for i in (0, 3):
+        assert abs(wide[i, 0]) <= 0.74 * wide[i, 2] + 1e-3
+        assert abs(wide[i, 1]) <= 0.28 * wide[i, 2] + 1e-3
+    assert max(abs(wide[i, 0]) / wide[i, 2] for i in (0, 3)) > 0.6
+    cold = ForceDistributionQP().solve(HOME_FEET, mask, b, mu_xy=(0.74, 0.28)).forces
+    np.testing.assert_allclose(wide, cold, atol=1e-3)
+    np.testing.assert_allclose(qp.solve(HOME_FEET, mask, b).forces, square, atol=1e-3)
+    with pytest.raises(ValueError, match="mu_xy"):
+        qp.solve(HOME_FEET, mask, b, mu_xy=(0.0, 0.3))

@@ -119,7 +119,7 @@ class InProcessHarness:
         if out.ready:
             state = torso_state_from_estimate(out.position, out.quat_wxyz, out.velocity_body,
                                               out.angular_velocity_body,
-                                              out.height_above_ground)
+                                              out.height_above_ground, out.terrain_pitch)
             stance, legs, torso = self._vmc_gait_inputs()
             tau, rep = self.vmc.compute(state, q, qd, stance, legs, torso, dt)
         else:

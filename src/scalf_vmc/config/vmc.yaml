@@ -115,3 +115,19 @@
       # hanging 0.3 m off its feet (measured: it then drifted 0.9 m while changing height).
       # k_c = 2 /s with k_x = 500: position mode 1.8 rad/s, zeta 0.46. [1/s]
       stand_center_gain: 2.0
+      # Not in the paper: on a slope the QP ("yaw" frame) is solved in the terrain frame (z
+      # along the ground normal from /torso_state.terrain_pitch, less this deadband), so the
+      # friction pyramid is about the normal the feet push on. With the pyramid about world z
+      # a 30 deg down ramp let the QP ask a rear foot for a braking force 1.2 times its
+      # normal load (friction 0.8): it slipped and the robot ran away and fell (in-process
+      # harness, slope_30deg). The deadband keeps flat-ground runs on world z. [rad]; < 0 off
+      terrain_cone_deadband: 0.05
+      # On the slope the pyramid widens along it and narrows across it, from (mu, mu) to
+      # (terrain_mu_x, terrain_mu_y) over terrain_mu_blend of slope beyond the deadband:
+      # climbing 30 deg needs |f_x| / f_z >= tan 30 = 0.577 in the terrain frame, more than
+      # the square pyramid's 0.55. 0.74 / 0.28 is inscribed in the 0.8 cone (0.791). In the
+      # in-process harness slope_30deg passed at 0.25, 0.3 and 0.35 m/s with these values
+      # and fell at all three with the world-z pyramid; 0.72 / 0.30 fell at two of them.
+      terrain_mu_x: 0.74
+      terrain_mu_y: 0.28
+      terrain_mu_blend: 0.15

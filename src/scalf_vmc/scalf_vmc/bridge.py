@@ -6,6 +6,8 @@ so that a run over ROS and the same run in one process give the same trajectory.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from scalf_description.params import RobotParams
@@ -25,14 +27,17 @@ def quat_to_matrix(q_wxyz: np.ndarray) -> np.ndarray:
 
 def torso_state_from_estimate(position: np.ndarray, quat_wxyz: np.ndarray,
                               vel_body: np.ndarray, ang_vel_body: np.ndarray,
-                              height_above_ground: float) -> TorsoState:
+                              height_above_ground: float,
+                              terrain_pitch: float = 0.0) -> TorsoState:
     """VMC input from what /odom (twist in base_link) and /torso_state carry."""
     q = np.asarray(quat_wxyz, dtype=float)
     r = quat_to_matrix(q)
+    tp = float(terrain_pitch)
     return TorsoState(position=np.asarray(position, dtype=float), quat_wxyz=q,
                       lin_vel_world=r @ np.asarray(vel_body, dtype=float),
                       ang_vel_body=np.asarray(ang_vel_body, dtype=float),
-                      height=float(height_above_ground))
+                      height=float(height_above_ground),
+                      terrain_pitch=tp if math.isfinite(tp) else 0.0)
 
 
 def velocity_force_scale(step_frequency: float, t_stand: float) -> float:

@@ -26,6 +26,10 @@ class TorsoState:
     height: float | None = None
     # Rate of `height` [m/s]; None: lin_vel_world[2].
     height_rate: float | None = None
+    # Ground slope under the robot, pitch about the yaw-aligned frame's y axis (REP-103:
+    # ground falling away ahead > 0, like a nose-down attitude); /torso_state.terrain_pitch.
+    # [rad]
+    terrain_pitch: float = 0.0
 
 
 @dataclass

@@ -256,6 +256,8 @@ class _Problem:
             lo[r0 + 4] = p.f_min / fs
             self.u[r0 + 4] = p.f_max / fs
         self.c = c
+        self.mu_xy = (p.mu, p.mu)  # pyramid half-widths in C (set_mu)
+        self.c_dirty = False  # C differs from what ProxSuite has
         self.qp = _PQ.dense.QP(m, 0, _ROWS_PER_FOOT * n)
         st = self.qp.settings
         st.eps_abs = p.eps_abs
@@ -304,6 +306,18 @@ class _Problem:
                 comp += term
         return comp <= _COMP_TOL
 
+    def set_mu(self, mu_x: float, mu_y: float) -> None:
+        """Pyramid half-widths |f_x| <= mu_x f_z, |f_y| <= mu_y f_z (C rows; passed to
+        ProxSuite with the next update)."""
+        if (mu_x, mu_y) == self.mu_xy:
+            return
+        for j in range(self.n):
+            r0, cz = _ROWS_PER_FOOT * j, 3 * j + 2
+            self.c[r0 + 0, cz] = self.c[r0 + 1, cz] = -mu_x
+            self.c[r0 + 2, cz] = self.c[r0 + 3, cz] = -mu_y
+        self.mu_xy = (mu_x, mu_y)
+        self.c_dirty = True
+
     def fill_a(self, feet: np.ndarray) -> None:
         """Torque rows of A and S A: [p_j]x for each stance foot (positions relative to the
         COM); feet is a float ndarray (4, 3)."""
@@ -330,6 +344,7 @@ class ForceDistributionQP:
         self._neg_inv_fs = -1.0 / self._fs
         self._u_span = (p.f_max - p.f_min) / self._fs  # f_z upper bound: fmin + c span
         self._u_min = p.f_min / self._fs
+        self._mu_default = (p.mu, p.mu)
         # One problem per non-empty stance set (no stance foot: nothing to solve).
         self._problems: dict[tuple[bool, ...], _Problem] = {}
         for mask in itertools.product((False, True), repeat=4):
@@ -366,13 +381,15 @@ class ForceDistributionQP:
         b: np.ndarray,
         capacity: np.ndarray | None = None,
         b_static: np.ndarray | None = None,
+        mu_xy: tuple[float, float] | None = None,
     ) -> QpReport:
         """Distribute the wrench b (6,) over the stance feet.
 
         feet: (4, 3) foot positions relative to the COM in the QP frame [m];
         stance_mask: 4 booleans; capacity: (4,) in [0, 1] scaling each foot's f_z range
         f_min + c (f_max - f_min) (gain ramp on touch-down; default 1); b_static: wrench of
-        the static fallback split (default b). Returns the reused `report`."""
+        the static fallback split (default b); mu_xy: pyramid half-widths (mu_x, mu_y)
+        for this solve (default: mu on both axes). Returns the reused `report`."""
         t_start = time.perf_counter_ns()
         rep = self.report
         forces = rep.forces
@@ -390,6 +407,14 @@ class ForceDistributionQP:
             rep.total_time_us = (time.perf_counter_ns() - t_start) * 1e-3
             return rep
         rep.n_stance = prob.n
+        if mu_xy is None:
+            if prob.mu_xy != self._mu_default:
+                prob.set_mu(*self._mu_default)
+        elif prob.mu_xy != mu_xy:
+            mx, my = float(mu_xy[0]), float(mu_xy[1])
+            if not (mx > 0.0 and my > 0.0 and math.isfinite(mx + my)):
+                raise ValueError(f"mu_xy must be two finite numbers > 0, got {mu_xy}")
+            prob.set_mu(mx, my)
         if type(feet) is not np.ndarray or feet.dtype != np.float64:
             feet = np.asarray(feet, dtype=np.float64)
         prob.fill_a(feet)
@@ -460,9 +485,10 @@ class ForceDistributionQP:
         # H, g (always new) and u only when a bound moved since ProxSuite last got it, and
         # mu_in reset; positional: (H, g, A, b, C, l, u, update_preconditioner, rho, mu_eq,
         # mu_in).
-        qp.update(prob.h, prob.g, None, None, None, None, prob.u if prob.u_dirty else None,
-                  False, None, None, _MU_IN)
+        qp.update(prob.h, prob.g, None, None, prob.c if prob.c_dirty else None, None,
+                  prob.u if prob.u_dirty else None, False, None, None, _MU_IN)
         prob.u_dirty = False
+        prob.c_dirty = False
         t0 = time.perf_counter_ns()
         qp.solve()
         t1 = time.perf_counter_ns()
@@ -513,7 +539,7 @@ class ForceDistributionQP:
         for j, leg in enumerate(legs):
             c = 1.0 if capacity is None else min(1.0, max(0.0, float(capacity[leg])))
             fz = min(max(float(x[3 * j + 2]), p.f_min), p.f_min + c * (p.f_max - p.f_min))
-            lim = p.mu * fz
-            forces[leg, 0] = min(max(float(x[3 * j]), -lim), lim)
-            forces[leg, 1] = min(max(float(x[3 * j + 1]), -lim), lim)
+            lim_x, lim_y = prob.mu_xy[0] * fz, prob.mu_xy[1] * fz
+            forces[leg, 0] = min(max(float(x[3 * j]), -lim_x), lim_x)
+            forces[leg, 1] = min(max(float(x[3 * j + 1]), -lim_y), lim_y)
             forces[leg, 2] = fz

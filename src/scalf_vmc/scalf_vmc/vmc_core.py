@@ -70,6 +70,16 @@ class VmcGains:
     # Stand only (4 stance feet, no swing targets): velocity target toward the support
     # centre, v_d += k_c * (mean foot xy relative to B, frame H). Not in the paper. [1/s]
     stand_center_gain: float = 2.0
+    # Not in the paper: the friction pyramid (and f_z bounds) of the "yaw" QP frame follow
+    # the estimated ground slope (TorsoState.terrain_pitch) beyond this deadband, instead of
+    # world z. [rad]; a negative value turns it off.
+    terrain_cone_deadband: float = 0.05
+    # On a slope the pyramid (in the terrain frame) widens along the slope and narrows
+    # across it, still inscribed in the friction cone: (mu_x, mu_y) goes from (mu, mu) to
+    # these over terrain_mu_blend of slope beyond the deadband. [-], [-], [rad]
+    terrain_mu_x: float = 0.74
+    terrain_mu_y: float = 0.28
+    terrain_mu_blend: float = 0.15
 
     def validate(self) -> None:
         """Raise ValueError on inconsistent values."""
@@ -82,6 +92,12 @@ class VmcGains:
             raise ValueError("ramp times must be >= 0")
         if not (math.isfinite(self.stand_center_gain) and self.stand_center_gain >= 0.0):
             raise ValueError("stand_center_gain must be finite and >= 0")
+        if not math.isfinite(self.terrain_cone_deadband):
+            raise ValueError("terrain_cone_deadband must be finite")
+        for name in ("terrain_mu_x", "terrain_mu_y", "terrain_mu_blend"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0.0):
+                raise ValueError(f"{name} must be finite and > 0, got {v}")
         if self.qp_frame not in (FRAME_YAW, FRAME_BODY):
             raise ValueError(f"qp_frame must be {FRAME_YAW!r} or {FRAME_BODY!r}")
         for f in fields(self.torso):
@@ -219,6 +235,9 @@ class VmcCore:
         self._tau = np.zeros(12)
         self._tmp3 = np.zeros(3)
         self._v = np.zeros(3)
+        self._rt = np.eye(3)  # H -> terrain frame T of the QP: v_T = R^T v_H (pitch only)
+        self._rt_pitch = 0.0
+        self._forces_h = np.zeros((4, 3))
         self._vint = np.zeros(3)  # integral of the (vx, vy, yaw rate) error, H [m, rad]
 
     def reset(self) -> None:
@@ -300,11 +319,33 @@ class VmcCore:
             np.matmul(self._wrench[:3], r, out=self._wq[:3])  # F_B = R_rp^T F_H
             np.matmul(self._wrench[3:], r, out=self._wq[3:])
         np.add(self._wq, self._b_static, out=self._b)
+        tilt = self._terrain_tilt(state) if frame == FRAME_YAW else 0.0
+        if tilt != 0.0:
+            # The QP in the terrain frame T (z along the ground normal): its friction pyramid
+            # and f_z bounds are then about the normal the feet really push on. Rows: x_T =
+            # x_H R. The wrench weights S stay diagonal in T (a 30 deg slope moves m g sin 30
+            # to S_x = 10 from S_z = 200; the force shrink W / S stays about 1 %).
+            rt = self._terrain_rotation(tilt)
+            np.matmul(self._feet_qp, rt, out=self._feet_qp)
+            for vec in (self._b, self._b_static):
+                np.matmul(vec[:3], rt, out=self._tmp3)
+                vec[:3] = self._tmp3
+                np.matmul(vec[3:], rt, out=self._tmp3)
+                vec[3:] = self._tmp3
 
+        mu_xy = None
+        if tilt != 0.0:
+            a = min(1.0, abs(tilt) / g.terrain_mu_blend)
+            mu = g.qp.mu
+            mu_xy = (mu + a * (g.terrain_mu_x - mu), mu + a * (g.terrain_mu_y - mu))
         rep = self.qp.solve(self._feet_qp, mask, self._b, capacity=self._weights,
-                            b_static=self._b_static)
+                            b_static=self._b_static, mu_xy=mu_xy)
+        forces_qp = rep.forces
+        if tilt != 0.0:
+            np.matmul(rep.forces, self._rt.T, out=self._forces_h)  # f_H = R f_T (rows)
+            forces_qp = self._forces_h
         if frame == FRAME_YAW:
-            np.matmul(rep.forces, r, out=self._forces_body)  # f_B = R_rp^T f_H (rows)
+            np.matmul(forces_qp, r, out=self._forces_body)  # f_B = R_rp^T f_H (rows)
         else:
             np.copyto(self._forces_body, rep.forces)
 
@@ -329,7 +370,7 @@ class VmcCore:
         report = VmcReport(
             wrench=self._wrench.copy(), b=self._b.copy(), frame=frame,
             feet=self._feet_qp.copy(),
-            forces=rep.forces.copy(), forces_body=self._forces_body.copy(),
+            forces=forces_qp.copy(), forces_body=self._forces_body.copy(),
             swing_forces=self._f_spring.copy(), qp_status=rep.status,
             solver_status=rep.solver_status, solve_time_us=rep.solve_time_us,
             qp_total_time_us=rep.total_time_us, iterations=rep.iterations,
@@ -339,6 +380,23 @@ class VmcCore:
             roll=att.roll, pitch=att.pitch, yaw=att.yaw,
         )
         return tau.copy(), report
+
+    def _terrain_tilt(self, state: TorsoState) -> float:
+        """Slope pitch the QP's pyramid follows: terrain_pitch less the deadband, 0 inside
+        it (continuous), or 0 when turned off."""
+        dead = self.gains.terrain_cone_deadband
+        tp = getattr(state, "terrain_pitch", 0.0)
+        if dead < 0.0 or not math.isfinite(tp) or abs(tp) <= dead:
+            return 0.0
+        return math.copysign(abs(tp) - dead, tp)
+
+    def _terrain_rotation(self, pitch: float) -> np.ndarray:
+        """R = Ry(pitch): the terrain frame's axes in H (columns); cached per pitch."""
+        if pitch != self._rt_pitch:
+            c, s = math.cos(pitch), math.sin(pitch)
+            self._rt[0, 0], self._rt[0, 2], self._rt[2, 0], self._rt[2, 2] = c, s, -s, c
+            self._rt_pitch = pitch
+        return self._rt
 
     def _update_ramps(self, mask: list[bool], dt: float, ramp_mask4) -> None:
         g = self.gains

@@ -446,7 +446,7 @@ class VmcNode(Node):
             state = torso_state_from_estimate(
                 np.array(ts.position, dtype=float), np.array([o[3], o[0], o[1], o[2]]),
                 np.array([v.x, v.y, v.z]), np.array(ts.angular_velocity, dtype=float),
-                ts.height_above_ground)
+                ts.height_above_ground, ts.terrain_pitch)
             stance, legs, torso = self._gait_view(ns)
             ramps = None
             try:
