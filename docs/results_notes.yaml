@@ -23,15 +23,18 @@ pendulum_impact: >
   scenario strikes it at 2.5 m/s. The tilt differs by a few hundredths of a degree between
   runs (the gait requests land within a few ticks of their time), the recovery time did not.
 slope_30deg: >
-  30 deg up and down passes at a 0.3 m/s command, to x = 11.58 m, but the margin is thin:
-  with an earlier build of this session (the placement integral integrating within 0.15 m/s)
-  the robot fell at 32 s on the down ramp, with and without the two new integrals
-  (k_yi 0, k_iomega 0 as scenario params), and the in-process harness falls on the down ramp
-  too. The event times land within a few ticks of their t, and that alone can change the
-  outcome here. Faster fails: at 0.6 m/s the front feet stub the ramp at its foot, the robot
-  stalls and rolls over (in-process harness: the same with k_terrain_pitch 1.0, swing
-  height 0.25 m, k_swing_pitch 1.0 or late_touchdown_wait 0.1 s); 25 deg and 20 deg pass
-  at 0.6 m/s. The down ramp is where to work next (swing timing and the pitch target).
+  30 deg up and down passes at a 0.3 m/s command, to x = 11.56 m. Until session 3 it passed
+  here only narrowly: the in-process harness fell on the down ramp at 0.25, 0.3 and 0.35 m/s
+  (measured again in session 3: fell at 32.3 s, x = 9.7 m, at 0.3 m/s). The QP's friction
+  pyramid was about world z. On the 30 deg descent it asked the rear stance foot for a
+  braking force 1.2 times its normal load: that foot slipped, the robot ran away (1.2 m/s)
+  and rolled over. The QP now works in the terrain frame from the estimator's terrain_pitch,
+  with a pyramid that widens along the slope (mu 0.74 x 0.28, inscribed in the 0.8 cone;
+  docs/architecture.md §5). With it the harness passes at all three speeds. The same
+  pyramid about the normal with mu 0.72 x 0.30 fell at two of the three, so the margin is
+  still not wide. Faster still fails: at 0.6 m/s the front feet stub the ramp at its foot
+  and the robot rolls over at 7 s (in-process harness, also with the terrain pyramid).
+  25 deg passes at 0.6 m/s.
 top_speed_trot: >
   2.50 m/s at the 2.5 m/s command, 25 % above the paper's 2.0 m/s at 1.5 Hz. The gait FSM
   clamps the trot command at trot_vx_max 2.6 m/s. An earlier in-process measurement gave
