@@ -288,6 +288,10 @@ def _assert_stopped_by_signal(b: Bringup) -> None:
     assert b.proc.returncode == 0, out
 
 
+BAG_TOPICS = ("/clock", "/joint_states", "/imu", "/foot_contacts", "/odom", "/torso_state",
+              "/gait_state", "/leg_targets", "/joint_commands", "/sim/realtime_stats")
+
+
 def test_bringup_ctrl_c_stops_every_child_and_finalizes_the_bag(tmp_path: Path,
                                                                 domain_id: int) -> None:
     """Realtime bring-up with --record: SIGINT to its process group (Ctrl-C) stops all six
@@ -299,9 +303,11 @@ def test_bringup_ctrl_c_stops_every_child_and_finalizes_the_bag(tmp_path: Path,
     b = Bringup(tmp_path, domain_id, "--record", str(bag))
     try:
         procs = b.wait_running(probe, NODE_NAMES | {"record"})
-        wait_for(lambda: all(f"receiving {t}" in b.log("record") for t in (
-            "/joint_commands", "/gait_state", "/sim/realtime_stats")), 60.0,
-                 "the recorder to receive /joint_commands, /gait_state, /sim/realtime_stats")
+        # Every topic checked in the bag below: the recorder finds topics by polling the
+        # graph, and the planner (niced) may come last (a CI run stopped before the
+        # recorder had /leg_targets).
+        wait_for(lambda: all(f"receiving {t}" in b.log("record") for t in BAG_TOPICS), 60.0,
+                 f"the recorder to receive {BAG_TOPICS}")
         assert "realtime" in b.log("sim")
         took = _stop_and_check(b, procs, lambda: os.killpg(b.proc.pid, signal.SIGINT))
         print(f"bringup: {len(procs)} children stopped {took:.2f} s after SIGINT")
@@ -318,9 +324,7 @@ def test_bringup_ctrl_c_stops_every_child_and_finalizes_the_bag(tmp_path: Path,
             last = None
             for conn, _, raw in reader.messages(connections=conns):
                 last = reader.deserialize(raw, conn.msgtype)
-        for topic in ("/clock", "/joint_states", "/imu", "/foot_contacts", "/odom",
-                      "/torso_state", "/gait_state", "/leg_targets", "/joint_commands",
-                      "/sim/realtime_stats"):
+        for topic in BAG_TOPICS:
             assert counts.get(topic, 0) > 0, f"{topic} missing from the bag: {counts}"
         assert last is not None and last.gait == GaitState.STAND
     finally:
