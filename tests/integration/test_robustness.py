@@ -27,6 +27,8 @@ from scalf_msgs.msg import (
 from scalf_tools.bagio import RosbagsBag, open_bag
 
 TROT_LIMITS = (-0.8, 2.6, 0.3, 0.5)  # gait_fsm.yaml trot (vx_min, vx_max, vy_max, wz_max)
+# [s] how far the probe's /clock may trail the sim's newest tick (10 ticks at 500 Hz)
+KILL_CLOCK_SLACK = 0.02
 
 
 def _count(child, pattern: str) -> int:
@@ -268,7 +270,9 @@ def test_vmc_sigkill_damps_records_and_restarts_to_a_stand(graph, probe, tmp_pat
           f"{rec.log().strip().splitlines()[-5]}")
     assert span[0] < t_kill and span[-1] > t_end - 0.6, "the damped part and the restart"
     assert len(set(span)) >= 0.98 * ticks, "the recorder kept up (it counts what it lost)"
-    gap = cmd_s[(cmd_s > t_kill) & (cmd_s < t_back)]
+    # t_kill is the probe's newest /clock, which trails the sim by a few ticks: a CI run
+    # had the VMC's last commands 3 ticks after it (1.314, 1.316 s for t_kill 1.31 s).
+    gap = cmd_s[(cmd_s > t_kill + KILL_CLOCK_SLACK) & (cmd_s < t_back)]
     assert len(gap) == 0, "no commands while the VMC was dead"
 
 
