@@ -546,7 +546,11 @@ def _lockstep_trot(graph, probe, t_end: float) -> tuple[np.ndarray, float]:
              and "planner" in nodes_of("/leg_targets", False)
              and "estimator" in nodes_of("/torso_state", False), 60.0,
              "the estimator, FSM and planner in the graph")
-    graph.start("scalf_vmc", "vmc")
+    # Lockstep is deterministic while no gait input lags more than the VMC's input_wait
+    # (wall); past it the VMC goes on with the newest inputs and warns. With the hog, the
+    # default 0.4 s was exceeded once in CI (/leg_targets; 1214 of 1251 ticks then
+    # differed by about 1e-9). 1.5 s stays below this sim's 2 s command timeout.
+    graph.start("scalf_vmc", "vmc", params={"input_wait": 1.5})
     wait_for(lambda: op.clock() > 0.0, 60.0, "the first step")
     t0 = time.monotonic()
     op.wait_until(t_end)
@@ -598,4 +602,7 @@ def test_cpu_hog_gives_the_same_lockstep_trajectory(graph, probe, tmp_path: Path
           f"{b[:, 3].min():.6f}")
     assert a.shape == b.shape == (ticks, 14), "every tick"
     assert abs(a[-1, 2] - a[0, 2]) > 0.01, "the push acted"
+    for g in (graph, g2):
+        vmc_log = next(c for c in g.children if c.name.startswith("vmc")).log()
+        assert "waited input_wait" not in vmc_log, "a gait input lagged past input_wait"
     assert np.array_equal(a, b), f"{int((a != b).any(axis=1).sum())} ticks differ"
