@@ -174,10 +174,12 @@ class VmcReport:
     """Diagnostics of one `VmcCore.compute` (fresh arrays, safe to keep)."""
 
     wrench: np.ndarray  # (6,) eq. 10 virtual wrench in H [N, N m]
-    b: np.ndarray  # (6,) QP target (wrench + gravity compensation), QP frame
+    b: np.ndarray  # (6,) QP target (wrench + gravity compensation), as solved
     frame: str  # QP frame: "yaw" or "body"
-    feet: np.ndarray  # (4, 3) foot positions relative to the COM, QP frame [m]
-    forces: np.ndarray  # (4, 3) ground reaction on the robot, QP frame [N]
+    # (4, 3) foot positions relative to the COM, as solved [m]. "As solved": on a slope
+    # ("yaw" frame beyond terrain_cone_deadband) in the terrain frame, else the QP frame.
+    feet: np.ndarray
+    forces: np.ndarray  # (4, 3) ground reaction on the robot, QP frame (H for "yaw") [N]
     forces_body: np.ndarray  # (4, 3) the same in the body (= leg) frame [N]
     swing_forces: np.ndarray  # (4, 3) eq. 12 spring-damper forces, leg frame [N]
     qp_status: str
@@ -332,12 +334,11 @@ class VmcCore:
                 vec[:3] = self._tmp3
                 np.matmul(vec[3:], rt, out=self._tmp3)
                 vec[3:] = self._tmp3
-
-        mu_xy = None
-        if tilt != 0.0:
             a = min(1.0, abs(tilt) / g.terrain_mu_blend)
             mu = g.qp.mu
             mu_xy = (mu + a * (g.terrain_mu_x - mu), mu + a * (g.terrain_mu_y - mu))
+        else:
+            mu_xy = None
         rep = self.qp.solve(self._feet_qp, mask, self._b, capacity=self._weights,
                             b_static=self._b_static, mu_xy=mu_xy)
         forces_qp = rep.forces
@@ -385,7 +386,7 @@ class VmcCore:
         """Slope pitch the QP's pyramid follows: terrain_pitch less the deadband, 0 inside
         it (continuous), or 0 when turned off."""
         dead = self.gains.terrain_cone_deadband
-        tp = getattr(state, "terrain_pitch", 0.0)
+        tp = state.terrain_pitch
         if dead < 0.0 or not math.isfinite(tp) or abs(tp) <= dead:
             return 0.0
         return math.copysign(abs(tp) - dead, tp)
