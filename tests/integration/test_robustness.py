@@ -236,6 +236,7 @@ def test_vmc_sigkill_damps_records_and_restarts_to_a_stand(graph, probe, tmp_pat
     print(f"damped: torso z {w['pos'][0, 2]:.3f} -> {w['pos'][-1, 2]:.3f} m")
     assert w["pos"][-1, 2] < 0.5, "the damped robot sank (no controller)"
     assert np.all(np.diff(w["t"]) > 0) and len(w["t"]) > 0.95 * (w["t"][-1] - t_kill) * 500
+    t_restart = op.clock()  # no command may carry a stamp between the kill and this
     vmc2 = graph.start("scalf_vmc", "vmc", name="vmc_restarted")
     wait_for(lambda: "commands are back" in sim.log(), 60.0, "the sim to resume lockstep")
     t_back = op.clock()
@@ -271,8 +272,10 @@ def test_vmc_sigkill_damps_records_and_restarts_to_a_stand(graph, probe, tmp_pat
     assert span[0] < t_kill and span[-1] > t_end - 0.6, "the damped part and the restart"
     assert len(set(span)) >= 0.98 * ticks, "the recorder kept up (it counts what it lost)"
     # t_kill is the probe's newest /clock, which trails the sim by a few ticks: a CI run
-    # had the VMC's last commands 3 ticks after it (1.314, 1.316 s for t_kill 1.31 s).
-    gap = cmd_s[(cmd_s > t_kill + KILL_CLOCK_SLACK) & (cmd_s < t_back)]
+    # had the VMC's last commands 3 ticks after it (1.314, 1.316 s for t_kill 1.31 s). The
+    # window ends where the new VMC is started: t_back (seen in the sim's log) came after
+    # the new VMC's first commands in another CI run.
+    gap = cmd_s[(cmd_s > t_kill + KILL_CLOCK_SLACK) & (cmd_s < t_restart)]
     assert len(gap) == 0, "no commands while the VMC was dead"
 
 
@@ -577,32 +580,48 @@ def test_cpu_hog_gives_the_same_lockstep_trajectory(graph, probe, tmp_path: Path
     from harness import Graph, Probe, next_domain_id
 
     t_end = 2.5
+
+    def timed_out(g) -> bool:
+        """The VMC stopped waiting for a lagging gait input (lockstep no longer holds)."""
+        return any("waited input_wait" in c.log() for c in g.children
+                   if c.name.startswith("vmc"))
+
     a, wall_a = _lockstep_trot(graph, probe, t_end)
+    assert not timed_out(graph), "a gait input lagged past input_wait in the idle run"
     hog = subprocess.Popen([sys.executable, "-c", HOG.format(s=300)])
+    # With the hog a node has now and then stalled for more than the VMC's input_wait
+    # (1.5 s wall) in CI; the VMC then goes on with the newest inputs and says so. Such a
+    # run says nothing about determinism: it is reported and run again, at most 3 times.
+    stalled = 0
     try:
         if len(os.sched_getaffinity(0)) > 1:
             os.sched_setaffinity(hog.pid, {max(os.sched_getaffinity(0))})
-        (tmp_path / "hogged").mkdir()
-        g2 = Graph(domain_id=next_domain_id(), log_dir=tmp_path / "hogged")
-        p2 = Probe(g2.domain_id)
-        try:
-            b, wall_b = _lockstep_trot(g2, p2, t_end)
-        finally:
-            p2.close()
-            problems = g2.stop()
+        for attempt in range(3):
+            (tmp_path / f"hogged{attempt}").mkdir()
+            g2 = Graph(domain_id=next_domain_id(), log_dir=tmp_path / f"hogged{attempt}")
+            p2 = Probe(g2.domain_id)
+            try:
+                b, wall_b = _lockstep_trot(g2, p2, t_end)
+            finally:
+                p2.close()
+                problems = g2.stop()
+            assert not problems, problems
+            if not timed_out(g2):
+                break
+            stalled += 1
+            print(f"NOTE: hogged run {attempt + 1}: a gait input lagged past input_wait; "
+                  "running it again")
         assert hog.poll() is None, "the hog ran throughout"
     finally:
         hog.kill()
         hog.wait()
-    assert not problems, problems
+    assert not timed_out(g2), f"a gait input lagged past input_wait in all {stalled} runs"
     ticks = round(t_end * 500) + 1
-    print(f"idle {wall_a:.1f} s wall, with the hog {wall_b:.1f} s wall for {ticks} ticks; "
+    print(f"idle {wall_a:.1f} s wall, with the hog {wall_b:.1f} s wall for {ticks} ticks "
+          f"({stalled} hogged runs with a stall before it); "
           f"push moved y by {a[-1, 2] - a[0, 2]:.3f} m; metrics idle/hog: mean vx "
           f"{a[:, 8].mean():.6f}/{b[:, 8].mean():.6f}, min z {a[:, 3].min():.6f}/"
           f"{b[:, 3].min():.6f}")
     assert a.shape == b.shape == (ticks, 14), "every tick"
     assert abs(a[-1, 2] - a[0, 2]) > 0.01, "the push acted"
-    for g in (graph, g2):
-        vmc_log = next(c for c in g.children if c.name.startswith("vmc")).log()
-        assert "waited input_wait" not in vmc_log, "a gait input lagged past input_wait"
     assert np.array_equal(a, b), f"{int((a != b).any(axis=1).sum())} ticks differ"
