@@ -1,9 +1,8 @@
 # shellcheck shell=bash
 # Source me: `source scripts/env.sh`. Gives a shell with the project venv, the ROS 2 Jazzy
 # environment (native /opt/ros/jazzy when present, else the PyPI wheels in the venv) and the
-# ros2_ws overlay. ROS_DOMAIN_ID is left to you; discovery is limited to localhost, and Fast DDS
-# listens on 127.0.0.1 only, unless you set ROS_AUTOMATIC_DISCOVERY_RANGE yourself. Run
-# scripts/setup.sh once first.
+# ros2_ws overlay. ROS_DOMAIN_ID is left to you; discovery and data stay on 127.0.0.1 unless you
+# set ROS_AUTOMATIC_DISCOVERY_RANGE yourself (see below). Run scripts/setup.sh once first.
 # The ROS and colcon set-up files use unset variables: relax `set -u` while sourcing them.
 case $- in *u*) _scalf_nounset=1; set +u ;; *) _scalf_nounset=0 ;; esac
 _scalf_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -36,12 +35,18 @@ if [ -f "$_scalf_root/ros2_ws/install/local_setup.bash" ]; then
   # shellcheck disable=SC1091
   source "$_scalf_root/ros2_ws/install/local_setup.bash"
 fi
-export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
-# The range keeps discovery on this host, but Fast DDS still listens on every interface: its
-# profile here binds UDP to 127.0.0.1 (docs/robustness.md). Not with a range or a profile of
-# your own.
-if [ "$ROS_AUTOMATIC_DISCOVERY_RANGE" = LOCALHOST ] && [ -z "${FASTRTPS_DEFAULT_PROFILES_FILE:-}" ]; then
-  export FASTRTPS_DEFAULT_PROFILES_FILE="$_scalf_root/scripts/fastdds_localhost.xml"
+# This host only, by default (what scalf_tools.dds_env gives the graphs it starts): with Fast
+# DDS, the range SYSTEM_DEFAULT and scripts/fastdds_localhost.xml (UDPv4 on 127.0.0.1, no shared
+# memory; that file says why); with another rmw, the range LOCALHOST. Not with a range or a
+# profile of your own: a profile of your own gets the range LOCALHOST.
+if [ -z "${ROS_AUTOMATIC_DISCOVERY_RANGE:-}" ]; then
+  if [ -z "${FASTRTPS_DEFAULT_PROFILES_FILE:-}" ] \
+      && [ "${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}" = rmw_fastrtps_cpp ]; then
+    export ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT
+    export FASTRTPS_DEFAULT_PROFILES_FILE="$_scalf_root/scripts/fastdds_localhost.xml"
+  else
+    export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+  fi
 fi
 # Single-threaded BLAS: the cores multiply tiny matrices, where OpenBLAS threads only cost CPU
 # on 2 cores, and a threaded reduction order makes lockstep runs differ in the last bits.

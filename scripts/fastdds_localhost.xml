@@ -1,25 +1,41 @@
 <?xml version="1.0" encoding="UTF-8" ?>
-<!-- Fast DDS profile of the SCalf stack (scripts/env.sh sets FASTRTPS_DEFAULT_PROFILES_FILE to
-     it while ROS_AUTOMATIC_DISCOVERY_RANGE is LOCALHOST, the default). That range alone only
-     keeps discovery on this host (no multicast, localhost initial peers): rmw_fastrtps still
-     binds the discovery and data ports on 0.0.0.0, reachable from the network (measured with
-     ss). Here the UDP transport listens on 127.0.0.1 only; shared memory as by default. -->
+<!-- Fast DDS profile of the SCalf stack: this host only, over UDPv4 on 127.0.0.1, and no shared
+     memory. scripts/env.sh (and the test harness and scenario runner, through
+     scalf_tools.dds_env) set FASTRTPS_DEFAULT_PROFILES_FILE to it with
+     ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT, so that rmw_fastrtps takes the transports
+     from here alone. With the range LOCALHOST, rmw_fastrtps (Jazzy) adds a shared-memory
+     transport of its own whatever the profile says, and that transport stalls the graph:
+     when a new reader is matched, Fast DDS 2.14 opens the reader's shared-memory port inside
+     StatefulWriter::matched_reader_add, under the writer's lock, and SharedMemGlobal::
+     open_port_internal may sleep 333 ms there (seen with strace -k). Every publish on that
+     writer waits meanwhile: a lockstep run stood still for 0.33-0.54 s whenever a process
+     joined the domain, and for 2.7 s at a SIGKILL (docs/robustness.md). Over UDP loopback
+     the round trip is the same (0.386 ms median against 0.385 ms with shared memory).
+     The discovery and data locators are 127.0.0.1; initial peers are 127.0.0.1 with room for
+     32 participants per domain. Nothing here listens on another interface or on multicast. -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <transport_descriptors>
     <transport_descriptor>
       <transport_id>scalf_udp_loopback</transport_id>
       <type>UDPv4</type>
       <interfaceWhiteList><address>127.0.0.1</address></interfaceWhiteList>
-    </transport_descriptor>
-    <transport_descriptor>
-      <transport_id>scalf_shm</transport_id>
-      <type>SHM</type>
+      <maxInitialPeersRange>32</maxInitialPeersRange>
     </transport_descriptor>
   </transport_descriptors>
   <participant profile_name="scalf_localhost" is_default_profile="true">
     <rtps>
+      <builtin>
+        <metatrafficUnicastLocatorList>
+          <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+        </metatrafficUnicastLocatorList>
+        <initialPeersList>
+          <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+        </initialPeersList>
+      </builtin>
+      <defaultUnicastLocatorList>
+        <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+      </defaultUnicastLocatorList>
       <userTransports>
-        <transport_id>scalf_shm</transport_id>
         <transport_id>scalf_udp_loopback</transport_id>
       </userTransports>
       <useBuiltinTransports>false</useBuiltinTransports>

@@ -20,7 +20,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
+from scalf_tools.dds_env import localhost_dds_env
+
 ROOT = Path(__file__).resolve().parents[1]
+# The probe in this process too: Fast DDS reads the profile at its first participant.
+os.environ.update(localhost_dds_env(os.environ))
 _domain_counter = itertools.count()
 
 
@@ -69,11 +73,8 @@ class Graph:
 
     def env(self) -> dict[str, str]:
         """The environment of every child."""
-        env = dict(os.environ)
+        env = localhost_dds_env(os.environ)  # this host only, whatever the calling shell set
         env["ROS_DOMAIN_ID"] = str(self.domain_id)
-        env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-        env.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE",
-                       str(ROOT / "scripts" / "fastdds_localhost.xml"))  # as scripts/env.sh
         env["PYTHONUNBUFFERED"] = "1"
         env.setdefault("RCUTILS_COLORIZED_OUTPUT", "0")
         return env

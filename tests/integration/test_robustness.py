@@ -476,9 +476,11 @@ def _udp_sockets(pid: int) -> list[tuple[str, int]]:
 
 
 def test_graph_is_local_and_isolated_by_domain(graph, probe, domain_id: int) -> None:
-    """scripts/env.sh limits discovery to localhost and binds Fast DDS to 127.0.0.1; every
-    process a test starts has that and the test's own ROS_DOMAIN_ID; the DDS ports of the
-    domain listen on 127.0.0.1 only; a probe on another domain sees nothing of the graph."""
+    """scripts/env.sh keeps Fast DDS on 127.0.0.1 without shared memory (the range
+    SYSTEM_DEFAULT and scripts/fastdds_localhost.xml); every process a test starts has that
+    and the test's own ROS_DOMAIN_ID; the DDS ports of the domain listen on 127.0.0.1 only; no
+    process of the sim maps a Fast DDS shared-memory segment; a probe on another domain sees
+    nothing of the graph."""
     import subprocess
     from rosgraph_msgs.msg import Clock
     from harness import Probe
@@ -488,7 +490,8 @@ def test_graph_is_local_and_isolated_by_domain(graph, probe, domain_id: int) -> 
     res = subprocess.run(["bash", "-c", "source scripts/env.sh && echo "
                           "$ROS_AUTOMATIC_DISCOVERY_RANGE $FASTRTPS_DEFAULT_PROFILES_FILE"],
                          cwd=ROOT, env=clean, capture_output=True, text=True, timeout=60)
-    assert res.stdout.split() == ["LOCALHOST", str(ROOT / "scripts" / "fastdds_localhost.xml")]
+    assert res.stdout.split() == ["SYSTEM_DEFAULT",
+                                  str(ROOT / "scripts" / "fastdds_localhost.xml")]
     other = Probe(1 + (domain_id + 50) % 100, name="other_domain_probe")
     try:
         other.subscribe("/clock", Clock, QOS)
@@ -505,8 +508,13 @@ def test_graph_is_local_and_isolated_by_domain(graph, probe, domain_id: int) -> 
     for pid in pids:
         env = _environ(pid)
         assert env.get("ROS_DOMAIN_ID") == str(domain_id), pid
-        assert env.get("ROS_AUTOMATIC_DISCOVERY_RANGE") == "LOCALHOST", pid
+        assert env.get("ROS_AUTOMATIC_DISCOVERY_RANGE") == "SYSTEM_DEFAULT", pid
         assert env.get("FASTRTPS_DEFAULT_PROFILES_FILE", "").endswith("fastdds_localhost.xml")
+    # Shared memory stalled lockstep for 0.33 s whenever a process joined the domain
+    # (scripts/fastdds_localhost.xml): the sim must not use it.
+    shm = [line.split()[-1] for line in Path(f"/proc/{node}/maps").read_text().splitlines()
+           if "/dev/shm/fastrtps" in line]
+    assert not shm, f"the sim maps Fast DDS shared memory: {sorted(set(shm))}"
     base = 7400 + 250 * domain_id  # RTPS well-known ports of the domain
     socks = _udp_sockets(node)
     dds = [(ip, port) for ip, port in socks if base <= port < base + 250]
@@ -551,8 +559,10 @@ def _lockstep_trot(graph, probe, t_end: float) -> tuple[np.ndarray, float]:
              "the estimator, FSM and planner in the graph")
     # Lockstep is deterministic while no gait input lags more than the VMC's input_wait
     # (wall); past it the VMC goes on with the newest inputs and warns. With the hog, the
-    # default 0.4 s was exceeded once in CI (/leg_targets; 1214 of 1251 ticks then
-    # differed by about 1e-9). 1.5 s stays below this sim's 2 s command timeout.
+    # default 0.4 s was exceeded in CI while Fast DDS used shared memory, which stalled a
+    # writer for 0.33 s at each new match (scripts/fastdds_localhost.xml); the hog then adds
+    # its share. 1.5 s leaves room for a loaded machine and stays below the sim's 2 s
+    # command timeout.
     graph.start("scalf_vmc", "vmc", params={"input_wait": 1.5})
     wait_for(lambda: op.clock() > 0.0, 60.0, "the first step")
     t0 = time.monotonic()
@@ -589,36 +599,25 @@ def test_cpu_hog_gives_the_same_lockstep_trajectory(graph, probe, tmp_path: Path
     a, wall_a = _lockstep_trot(graph, probe, t_end)
     assert not timed_out(graph), "a gait input lagged past input_wait in the idle run"
     hog = subprocess.Popen([sys.executable, "-c", HOG.format(s=300)])
-    # With the hog a node has now and then stalled for more than the VMC's input_wait
-    # (1.5 s wall) in CI; the VMC then goes on with the newest inputs and says so. Such a
-    # run says nothing about determinism: it is reported and run again, at most 3 times.
-    stalled = 0
     try:
         if len(os.sched_getaffinity(0)) > 1:
             os.sched_setaffinity(hog.pid, {max(os.sched_getaffinity(0))})
-        for attempt in range(3):
-            (tmp_path / f"hogged{attempt}").mkdir()
-            g2 = Graph(domain_id=next_domain_id(), log_dir=tmp_path / f"hogged{attempt}")
-            p2 = Probe(g2.domain_id)
-            try:
-                b, wall_b = _lockstep_trot(g2, p2, t_end)
-            finally:
-                p2.close()
-                problems = g2.stop()
-            assert not problems, problems
-            if not timed_out(g2):
-                break
-            stalled += 1
-            print(f"NOTE: hogged run {attempt + 1}: a gait input lagged past input_wait; "
-                  "running it again")
+        (tmp_path / "hogged").mkdir()
+        g2 = Graph(domain_id=next_domain_id(), log_dir=tmp_path / "hogged")
+        p2 = Probe(g2.domain_id)
+        try:
+            b, wall_b = _lockstep_trot(g2, p2, t_end)
+        finally:
+            p2.close()
+            problems = g2.stop()
+        assert not problems, problems
         assert hog.poll() is None, "the hog ran throughout"
     finally:
         hog.kill()
         hog.wait()
-    assert not timed_out(g2), f"a gait input lagged past input_wait in all {stalled} runs"
+    assert not timed_out(g2), "a gait input lagged past input_wait in the hogged run"
     ticks = round(t_end * 500) + 1
-    print(f"idle {wall_a:.1f} s wall, with the hog {wall_b:.1f} s wall for {ticks} ticks "
-          f"({stalled} hogged runs with a stall before it); "
+    print(f"idle {wall_a:.1f} s wall, with the hog {wall_b:.1f} s wall for {ticks} ticks; "
           f"push moved y by {a[-1, 2] - a[0, 2]:.3f} m; metrics idle/hog: mean vx "
           f"{a[:, 8].mean():.6f}/{b[:, 8].mean():.6f}, min z {a[:, 3].min():.6f}/"
           f"{b[:, 3].min():.6f}")

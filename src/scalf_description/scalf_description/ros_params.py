@@ -200,11 +200,19 @@ def _profiled(name: str) -> Iterator[None]:
 
 
 def spin_events(node: Node) -> None:
-    """Spin with rclpy's EventsExecutor (lowest latency here), else SingleThreadedExecutor."""
-    try:
-        from rclpy.experimental import EventsExecutor
-        executor = EventsExecutor()
-    except ImportError:  # pragma: no cover - older rclpy
+    """Spin with rclpy's EventsExecutor (lowest latency here), else SingleThreadedExecutor.
+
+    SCALF_EXECUTOR=single in the environment picks SingleThreadedExecutor: a way to tell an
+    executor problem from a middleware one (docs/robustness.md, the lockstep stalls).
+    """
+    executor: Any = None
+    if os.environ.get("SCALF_EXECUTOR", "events") != "single":
+        try:
+            from rclpy.experimental import EventsExecutor
+            executor = EventsExecutor()
+        except ImportError:  # pragma: no cover - older rclpy
+            pass
+    if executor is None:
         from rclpy.executors import SingleThreadedExecutor
         executor = SingleThreadedExecutor()
     executor.add_node(node)

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from scalf_tools.dds_env import localhost_dds_env
 from scalf_tools.scenario import (
     GAITS, Scenario, ScenarioError, check_table, evaluate_checks, load_scenario,
     series_from_run)
@@ -203,6 +204,7 @@ class Operator:
         from scalf_msgs.msg import GaitRequest
 
         self.rclpy = rclpy
+        os.environ.update(localhost_dds_env(os.environ))  # as the graph's nodes (run_graph)
         self.ctx = rclpy.Context()
         rclpy.init(context=self.ctx, domain_id=domain_id)
         self.node = rclpy.create_node("scenario_runner", context=self.ctx)
@@ -300,9 +302,8 @@ def _progress(sc: Scenario, t: float, wall0: float, done: int, final: bool = Fal
 def run_graph(sc: Scenario, out: Path, domain_id: int, timeout: float,
               progress_period: float) -> dict[str, Any]:
     """Start everything, apply the events, stop; return run facts. Raises RunError."""
-    env = dict(os.environ)
-    env.update(ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-               PYTHONUNBUFFERED="1", RCUTILS_COLORIZED_OUTPUT="0")
+    env = localhost_dds_env(os.environ)
+    env.update(ROS_DOMAIN_ID=str(domain_id), PYTHONUNBUFFERED="1", RCUTILS_COLORIZED_OUTPUT="0")
     logs = out / "logs"
     logs.mkdir(parents=True, exist_ok=True)
     procs = Processes(logs, env)
