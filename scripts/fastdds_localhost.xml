@@ -4,15 +4,16 @@
      scalf_tools.dds_env) set FASTRTPS_DEFAULT_PROFILES_FILE to it with
      ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT, so that rmw_fastrtps takes the transports
      from here alone. With the range LOCALHOST, rmw_fastrtps (Jazzy) adds a shared-memory
-     transport of its own whatever the profile says, and that transport stalls the graph:
-     when a new reader is matched, Fast DDS 2.14 opens the reader's shared-memory port inside
-     StatefulWriter::matched_reader_add, under the writer's lock, and SharedMemGlobal::
-     open_port_internal may sleep 333 ms there (seen with strace -k). Every publish on that
-     writer waits meanwhile: a lockstep run stood still for 0.33-0.54 s whenever a process
-     joined the domain, and for 2.7 s at a SIGKILL (docs/robustness.md). Over UDP loopback
-     the round trip is the same (0.386 ms median against 0.385 ms with shared memory).
-     The discovery and data locators are 127.0.0.1; initial peers are 127.0.0.1 with room for
-     32 participants per domain. Nothing here listens on another interface or on multicast. -->
+     transport of its own whatever the profile says (our earlier profile declared one too), and
+     that transport stalled the graph: when a new reader was matched, Fast DDS
+     2.14 opened its shared-memory port inside StatefulWriter::matched_reader_add, under the
+     writer's lock, and slept 333 ms in SharedMemGlobal::open_port_internal (strace -k). Every
+     publish on that writer waited: a lockstep run stood still for 0.33-0.54 s whenever a
+     process joined the domain, and for 2.7 s once at a SIGKILL (docs/robustness.md,
+     scripts/stall_check.py). Over UDP loopback the round trip is the same (0.386 ms median
+     against 0.385 ms with shared memory). The discovery and data locators are 127.0.0.1;
+     initial peers are 127.0.0.1 with room for 32 participants per domain. Nothing here
+     listens on another interface or on multicast. -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <transport_descriptors>
     <transport_descriptor>
