@@ -158,8 +158,14 @@ def qp(out: Path, env: dict[str, str]) -> dict[str, Any]:
     """scripts/bench_qp.py."""
     say("QP: ProxSuite (the VMC's code path) vs DAQP vs quadprog ...")
     f = out / "qp.json"
-    run([sys.executable, str(ROOT / "scripts" / "bench_qp.py"), str(f)], out / "qp.log", env)
-    res = json.loads(f.read_text()) if f.exists() else {}
+    f.unlink(missing_ok=True)
+    rc, text = run([sys.executable, str(ROOT / "scripts" / "bench_qp.py"), str(f)],
+                   out / "qp.log", env)
+    res = json.loads(f.read_text()) if rc == 0 and f.exists() else {}
+    if rc != 0 or not res:
+        last = (text.strip().splitlines() or ["no output"])[-1]
+        res = {"error": f"bench_qp.py exited {rc}: {last} (log {out / 'qp.log'})"}
+        say(f"  FAILED: {res['error']}")
     res["load"] = round(os.getloadavg()[0], 2)
     return res
 
@@ -339,7 +345,9 @@ def markdown(res: dict[str, Any], cmd: str) -> str:
                        f"{'FELL' if isinstance(fell, float) and fell < 0.45 else 'up'} "
                        f"({_f(fell)} m) | {r.get('loadavg_1min_start_end', ['n/a'])[0]} |")
     q = res.get("qp")
-    if q:
+    if q and "error" in q:
+        out += ["", "## QP solve time", "", f"**Not measured**: {q['error']}."]
+    elif q:
         out += ["", "## QP solve time", "",
                 f"`scripts/bench_qp.py`: {q.get('problems', 'n/a')} force-distribution "
                 "problems recorded from the in-process harness (trot 1 m/s, flying trot "
@@ -473,8 +481,10 @@ def main() -> int:
     for name, value, met in res["targets"]:
         print(f"  {'MET ' if met else 'MISS'}  {name}: {value}")
     say(f"wrote {a.doc} and {out / 'results.json'} ({res['wall_min']:.1f} min)")
-    measured = [r for r in res.get("lockstep", []) if r.get("rtf") is None]
-    return 1 if measured else 0
+    failed = [r for r in res.get("lockstep", []) if r.get("rtf") is None]
+    if "error" in res.get("qp", {}):
+        failed.append(res["qp"])
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":

@@ -1,7 +1,8 @@
 """QP benchmark: the VMC's ProxSuite force distribution against DAQP and quadprog.
 
 The problems are recorded from the in-process harness (trot 1 m/s, then flying trot 3 m/s)
-exactly as the VMC posed them (feet, stance mask, wrench b, touch-down capacity), then solved
+exactly as the VMC posed them (feet, stance mask, wrench b, touch-down capacity, pyramid
+half-widths mu_xy), then solved
 in the same run by (a) a fresh `ForceDistributionQP` (the VMC's own code path: warm starts,
 cold start on a stance change) and (b) DAQP and (c) quadprog on the same problem data, each
 solver call timed alone (problem matrices built beforehand). Run: scripts/bench_qp.py
@@ -26,10 +27,11 @@ def record(seconds_trot: float = 4.0, seconds_fly: float = 4.0) -> list[tuple]:
     problems: list[tuple] = []
     solve = h.vmc.qp.solve
 
-    def spy(feet, mask, b, capacity=None, b_static=None):
+    def spy(feet, mask, b, capacity=None, b_static=None, mu_xy=None):
         problems.append((np.array(feet), tuple(bool(m) for m in mask), np.array(b),
-                         None if capacity is None else np.array(capacity)))
-        return solve(feet, mask, b, capacity, b_static)
+                         None if capacity is None else np.array(capacity),
+                         None if mu_xy is None else (float(mu_xy[0]), float(mu_xy[1]))))
+        return solve(feet, mask, b, capacity, b_static, mu_xy=mu_xy)
     h.vmc.qp.solve = spy
     h.run(1.0)
     h.request, h.cmd_vel = "trot", (1.0, 0.0, 0.0)
@@ -41,8 +43,9 @@ def record(seconds_trot: float = 4.0, seconds_fly: float = 4.0) -> list[tuple]:
     return [p for p in problems if any(p[1])], h.vmc.qp.params
 
 
-def dense_problem(params, feet, mask, b, capacity):
-    """H, f and the constraints of eq. 11 in newtons (0.5 x'Hx + f'x form)."""
+def dense_problem(params, feet, mask, b, capacity, mu_xy=None):
+    """H, f and the constraints of eq. 11 in newtons (0.5 x'Hx + f'x form); mu_xy: the
+    pyramid half-widths of this solve (the VMC's terrain frame), default mu on both axes."""
     legs = [i for i in range(4) if mask[i]]
     n = len(legs)
     a = np.zeros((6, 3 * n))
@@ -54,14 +57,14 @@ def dense_problem(params, feet, mask, b, capacity):
     w = np.diag(np.tile(params.w_diag, n))
     h = 2.0 * (a.T @ s @ a + w)
     f = -2.0 * a.T @ s @ b
-    mu = params.mu
+    mus = (params.mu, params.mu) if mu_xy is None else mu_xy
     rows, lo, hi = [], [], []
     for j, leg in enumerate(legs):
         c = 1.0 if capacity is None else min(1.0, max(0.0, float(capacity[leg])))
         for ax in (0, 1):
             for sgn in (1.0, -1.0):
                 r = np.zeros(3 * n)
-                r[3 * j + ax], r[3 * j + 2] = sgn, -mu
+                r[3 * j + ax], r[3 * j + 2] = sgn, -mus[ax]
                 rows.append(r)
                 lo.append(-1e30)
                 hi.append(0.0)
@@ -85,8 +88,8 @@ def main() -> int:
     problems, params = record()
     ours = ForceDistributionQP(params)
     t_prox, t_prox_call, x_prox = [], [], []
-    for feet, mask, b, cap in problems:
-        rep = ours.solve(feet, mask, b, cap)
+    for feet, mask, b, cap, mu_xy in problems:
+        rep = ours.solve(feet, mask, b, cap, mu_xy=mu_xy)
         t_prox.append(rep.solve_time_us)
         t_prox_call.append(rep.total_time_us)
         x_prox.append(rep.forces[list(mask)].ravel().copy())
