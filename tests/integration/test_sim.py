@@ -107,6 +107,10 @@ def _trajectory(graph, probe, ticks: int) -> np.ndarray:
     cmd = PdCommander(probe)
     wait_for(lambda: cmd.count >= ticks, 60.0, f"{ticks} ticks")
     cmd.enabled = False
+    # The sim publishes a tick's ground truth after its /joint_states: the answer to the last
+    # tick can come before that tick's ground truth has reached the probe (CI: 299 of 300).
+    wait_for(lambda: len({_t(m) for m in probe.snapshot("/ground_truth/odom")}) >= ticks, 10.0,
+             f"the ground truth of {ticks} ticks")
     odo = probe.snapshot("/ground_truth/odom")
     rows = {}
     for m in odo:
