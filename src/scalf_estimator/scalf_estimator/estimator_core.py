@@ -1,94 +1,14 @@
 """Torso state estimator core of the SCalf stack (pure Python, no rclpy).
 
-An 18-state linear Kalman filter in the style of the MIT Cheetah / Unitree estimators,
-with the fixes that paper §3.1 asks for (velocity from legs only, frozen in flight, slips):
+An 18-state linear Kalman filter (IMU prediction, leg-kinematics measurements, IMU only in
+flight, slip detection, contact trust, an attitude filter on the gyro, terrain plane):
 
 state x = [p (3), v (3), f_0 .. f_3 (4 x 3)], all in the world frame ``odom`` (REP-105):
 p torso position (base_link origin B), v torso linear velocity, f_i foot i position.
 
-* Prediction: p += v dt + a dt^2 / 2, v += a dt with a = R (f_imu - b_a) + g the IMU
-  specific force rotated to the world by the fused orientation R, plus gravity
-  g = (0, 0, -g0); a sample is taken for the tick that ends at it (what the MuJoCo
-  accelerometer gives for the joint torques of that tick). ``accel_noise`` is the IMU's
-  real noise plus a margin, so over a flight, a touch-down and the first part of a stance
-  the vertical motion is the IMU's.
-  Stance feet random-walk slowly (faster in z: ``foot_stance_process_noise_z``, the foot
-  sinking into a compliant ground and springing back as its load changes); with
-  ``foot_rolling`` a stance foot's centre also moves at w_shank x r n (the sphere rolls,
-  its contact point stays). Swing and slipping feet get a huge process noise so they
-  follow nothing but their own kinematic measurement and carry no information to the torso.
-  In flight (no stance foot) the filter carries on by IMU prediction alone.
-* Measurements, per foot i, with p_b = foot_in_body(q_i) and J = jacobian(q_i):
-    - relative position  f_i - p = R p_b                      (every foot, also in swing)
-    - body velocity      v = rolling velocity - R (J qd_i + w x p_b)  (stance feet only)
-    - foot height        f_i,z = foot-centre plane at (f_i,x, f_i,y) (stance feet only)
-  The vertical body velocity is noisy (``foot_velocity_meas_noise_z``): a foot sinking into
-  the ground at a touch-down or springing back as it unloads before a lift-off moves at up
-  to ~2 m/s, and that bias would go straight into the height and into the velocity a flight
-  starts with. The plane is fitted to the footholds of the four feet: the point where each
-  foot touched down (midway between its last estimate before the contact and its first in
-  contact), taken once the contact is trusted and kept for the rest of the stance, so the
-  foot's compression under load does not lower the ground. The height measurement is a
-  weak (``foot_height_meas_noise``) flat-ish-terrain (coplanarity) prior that also holds on
-  slopes; feet further than ``height_gate`` from it skip it. Non-finite joint data skip the
-  correction (``joint_fault``).
-* IMU against legs: the stance legs' mean velocity minus the predicted one, integrated with
-  a leak (``imu_leg_mismatch_time_constant``), is the displacement the two disagree on; a
-  foot's compression bounds it. Beyond ``imu_leg_mismatch_distance`` the prediction missed
-  something (an impact beyond the accelerometer's range, a bad sample): the acceleration
-  noise is raised to ``imu_fault_accel_noise`` for the tick and the legs take the velocity
-  over (``imu_leg_mismatch``).
-* Contact fault: a foot that reports contact but has moved more than
-  ``contact_fault_distance`` from where it was when its stance began (touch-down ramp
-  done) is flagged; it gives no height measurement and no foothold. (A plane residual
-  cannot name the foot: four feet on a 3-parameter plane leave one residual pattern.)
-* Contact trust c_i in [0, 1] (the caller's contact probability, default the contact flag)
-  times an internal ramp-in after touch-down scales the noise of the stance measurements
-  and of the foot random walk by (1 + (1 - c_i) * low_trust_inflation); c_i below
-  ``stance_trust_min`` makes the foot a swing foot. Ramp-out before lift-off comes from the
-  caller (the gait phase is not known here).
-* Slip: each stance leg (past its touch-down ramp) implies a torso velocity
-  u_i = -R (J qd + w x p_b); v - u_i is that foot's world velocity estimate. A foot is
-  inconsistent when the chi-square statistic of u_i against the leave-one-out mean of the
-  other stance legs exceeds ``slip_chi2_gate`` (variance s^2 (1 + 1/(m - 1)), s =
-  ``slip_velocity_noise``). Of the inconsistent feet the one furthest from an IMU-propagated
-  reference velocity (complementary filter: IMU integration at high frequency, the estimate
-  below 1 / ``slip_reference_time_constant``) is flagged, removed, and the test repeated.
-  Comparing feet with each other is not fooled by a slip that has already dragged the torso
-  estimate along; if all feet agree with each other (a hard landing the IMU prediction
-  missed) nobody is flagged. A lone stance foot cannot be judged. A flagged foot is treated
-  as a swing foot; the flag clears after the foot passed for ``slip_clear_time``.
-* Orientation: a complementary filter integrates the gyro (minus bias) and pulls the result
-  toward the IMU quaternion with the time constant ``attitude_time_constant`` (all three
-  axes), which averages the quaternion's white noise while the gyro's random walk over that
-  time stays far smaller; an IMU quaternion more than ``attitude_reset_angle`` off is taken
-  as it is. Angular velocity is the gyro minus bias. A rejected IMU sample (``None``,
-  non-finite, a non-unit quaternion, out of range or not newer than the last stamp) is
-  replaced by the last good world acceleration and by the last good angular velocity
-  integrated into the orientation, for at most ``imu_max_hold_time``; after that
-  ``imu_fault`` is set and the prediction uses zero world acceleration with a large
-  acceleration noise, so the legs carry the velocity. A step longer than
-  ``imu_max_hold_time`` (samples lost on the way) gets that large noise too; steps are
-  integrated over their real length up to ``dt_max`` (longer: a clock jump).
-* Start-up: the filter is not ``ready`` until a valid IMU sample and valid joints arrive
-  together with >= ``min_stance_feet_ready`` (default 2) stance feet. It then initialises
-  the torso at the reset (x, y), with z such that the stance feet touch flat ground at the
-  reset ground height (default 0 m: foot centres at z = foot_radius), the feet from the
-  kinematics and the velocity integrated from the IMU since it started, with a leak of
-  time constant ``startup_velocity_time_constant`` (the robot starts at rest; a drop onto
-  its feet lands with the velocity of the fall, which the legs cannot tell at the first
-  contact, when the feet still move with the torso). Before that the outputs are
-  placeholders (ready = False).
-
-Height above ground = torso z minus the ground surface under the torso: the foot-centre
-plane at the torso (x, y) minus foot_radius / cos(slope). When new footholds move that
-surface in a step (after a flight, by the drift of the torso estimate in the air; onto a
-stair), the step is blended in over ``ground_blend_time``.
-
-Terrain: ``terrain_pitch`` / ``terrain_roll`` are the pitch / roll (REP-103 signs, about
-the yaw-aligned frame's y / x axes) of the ground plane, low-pass filtered: the torso
-attitude that would align the body with the virtual slope of paper §2.3.5. Ground rising
-ahead (uphill) gives a NEGATIVE pitch (nose up), ground rising to the left a positive roll.
+The design (prediction, measurements, faults, slip, orientation, start-up, height above
+ground and terrain) and what was measured on the way to it: docs/estimator.md. Parameters:
+config/estimator.yaml (``EstimatorConfig``).
 """
 from __future__ import annotations
 

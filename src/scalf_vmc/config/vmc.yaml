@@ -50,10 +50,8 @@
         # Not in eq. 10: an integral of the horizontal velocity error (clamped to i_max,
         # integrated while a foot is in stance), against the static velocity error the paper
         # reports (§3.1, Fig. 8). It drives the ESTIMATED velocity to the command, so it
-        # needs an unbiased estimate: with the foot-sphere rolling modelled in the estimator
-        # (trot 1 m/s: estimate 0.935 vs truth 0.932), the in-process harness measured
-        # without / with it: trot 0.5 -> 0.465 / 0.503, 1.0 -> 0.932 / 1.007, 2.0 -> 1.842 /
-        # 2.008 m/s; flying trot 3.2 -> 3.05 / 3.31 m/s; trot 2.6 -> 2.59 m/s with it.
+        # needs an unbiased estimate (the estimator models the foot-sphere rolling). It
+        # removes the trot's 5-8 % speed deficit (measured: docs/architecture.md §5).
         # 500 N/m with k_x = 1000 N/(m/s): 2 s integral time. [N/m], [N/m], [N]
         k_ix: 500.0
         k_iy: 500.0

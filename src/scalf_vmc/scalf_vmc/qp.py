@@ -18,9 +18,9 @@ Solver: one ProxSuite dense QP per stance set (the 15 non-empty masks), built an
 initialised once in the constructor. Each tick passes ProxSuite H and g, and the f_z upper
 bounds only when one moved (touch-down capacity ramp), and warm-starts from the previous
 result of that stance set's QP, so a trot's alternating diagonal pairs each keep their own
-duals and active set (measured on the bench_qp.py problems: with one QP per stance count
-every pair switch was a cold solve of 11-13 iterations, 60 % of the slowest 1 % of
-solves). For conditioning the QP is solved for y = x / force_scale (forces of order 1).
+duals and active set (one QP per stance count would solve cold at every pair switch:
+docs/architecture.md §5, "QP history"). For conditioning the QP is solved for
+y = x / force_scale (forces of order 1).
 The hot path allocates no numpy arrays apart from what the proxsuite binding does
 internally; A and S A are scattered from the foot positions by precomputed indices, and the
 result is read through views of the solver's memory taken once.
@@ -36,8 +36,8 @@ on a synthetic stress sequence). So the gap tolerance is 1e-6 and `duals_consist
 rejects such results (re-solved cold: `rejected_solves`, `cold_retries`). The primal
 proximal parameter is 1e-7 (ProxSuite's own refactor_rho_threshold; the default 1e-6 took
 one more iteration on most warm solves) and the inequality dual one is reset to 1e-3 every
-tick (fewer iterations on the touch-down ramps). Measured on bench_qp.py's problems: max
-|f - f_DAQP| 0.0076 -> 0.0006 N, median iterations 2 -> 1.
+tick (fewer iterations on the touch-down ramps). What these settings changed, measured:
+docs/architecture.md §5, "QP history".
 
 The duality-gap check is on: without it a warm start survives a bound-only change with
 stale multipliers (0 iterations, wrong forces). A solve is cold (no initial guess) on the
