@@ -305,13 +305,16 @@ class VmcNode(Node):
             self._try_compute()
         if self.waiting_since is not None and now - self.waiting_since > self.p["input_wait"]:
             ns = self._ready_tick()
-            for topic, _ in self._behind(ns) if ns is not None else []:
+            for topic, msg in self._behind(ns) if ns is not None else []:
                 self.lagging.add(topic)
                 if topic not in self.lag_reported:
                     self.lag_reported.add(topic)
+                    newest = ("none yet" if msg is None
+                              else f"{stamp_to_ns(msg.header.stamp) * 1e-9:.3f} s")
                     self.get_logger().warning(
                         f"waited input_wait={self.p['input_wait']} s (wall) for {topic} of "
-                        "the previous tick: not waiting for it until it catches up "
+                        f"the previous tick ({(ns - self.period_ns) * 1e-9:.3f} s; newest "
+                        f"received: {newest}): not waiting for it until it catches up "
                         "(reported once)")
             self._try_compute(force=True)
         if self.js_wait_since is not None and not self.ts_lost and \
