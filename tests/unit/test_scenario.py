@@ -185,3 +185,84 @@ def test_labelled_checks_of_one_kind() -> None:
     assert [r.name for r in res] == ["gait_at:start", "gait_at:end"]
     assert all(r.passed for r in res)
     _err(r"'checks.gait_at:x.limit' must be one of", checks={"gait_at:x": {"limit": "run"}})
+
+
+def test_parameters_keep_the_type_their_node_declares() -> None:
+    """An integer parameter stays an int (rough_seed:=7, not 7.0) and a double becomes a
+    float even when written as an integer (imu_gyro_noise:=0.0, not 0)."""
+    sc = parse_scenario({
+        "name": "r", "world": "rough", "duration": 5,
+        "world_params": {"rough_seed": 7, "friction": 1},
+        "params": {"sim": {"seed": 3, "imu_gyro_noise": 0, "viewer": False},
+                   "estimator": {"min_stance_feet_ready": 3},
+                   "gait_fsm": {"auto_up_speed": 2, "initial_request": "trot"}}}, "r.yaml")
+    p = sc.sim_params()
+    assert p["rough_seed"] == 7 and type(p["rough_seed"]) is int
+    assert p["friction"] == 1.0 and type(p["friction"]) is float
+    assert type(p["seed"]) is int and type(p["imu_gyro_noise"]) is float
+    assert p["viewer"] is False
+    assert type(sc.params["estimator"]["min_stance_feet_ready"]) is int
+    assert type(sc.params["gait_fsm"]["auto_up_speed"]) is float
+    assert sc.params["gait_fsm"]["initial_request"] == "trot"
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"world": "rough", "world_params": {"rough_seed": 7.5}},
+     r"^s\.yaml: 'world_params\.rough_seed' must be an integer"),
+    ({"world": "rough", "world_params": {"rough_seed": True}},
+     r"^s\.yaml: 'world_params\.rough_seed' must be an integer"),
+    ({"world": "rough", "world_params": {"friction": True}},
+     r"^s\.yaml: 'world_params\.friction' must be a finite number"),
+    ({"params": {"sim": {"seed": 1.0}}}, r"^s\.yaml: 'params\.sim\.seed' must be an integer"),
+    ({"params": {"sim": {"fault_contact_foot": False}}},
+     r"^s\.yaml: 'params\.sim\.fault_contact_foot' must be an integer"),
+    ({"params": {"vmc": {"lockstep_inputs": 1}}},
+     r"^s\.yaml: 'params\.vmc\.lockstep_inputs' must be true or false"),
+    ({"params": {"gait_fsm": {"auto_up_speed": "fast"}}},
+     r"^s\.yaml: 'params\.gait_fsm\.auto_up_speed' must be a finite number"),
+    ({"params": {"gait_fsm": {"initial_request": 2}}},
+     r"^s\.yaml: 'params\.gait_fsm\.initial_request' must be a string"),
+    ({"params": {"planner": {"swing_hieght": 0.1}}},
+     r"^s\.yaml: 'params\.planner\.swing_hieght': node 'planner' declares no such parameter"),
+    ({"params": {"estimator": {"gyro_bias": [0, 0, 0]}}},
+     r"^s\.yaml: 'params\.estimator\.gyro_bias' must be a scalar"),
+])
+def test_parameter_types_are_checked_when_the_file_is_loaded(kw: dict, match: str) -> None:
+    _err(match, **kw)
+
+
+def test_declared_params_agree_with_the_nodes() -> None:
+    """The parameter types read from the node sources and config files (without importing
+    the nodes) are the ones the nodes declare."""
+    import dataclasses
+
+    pytest.importorskip("rclpy")
+    from scalf_estimator import estimator_node
+    from scalf_estimator.estimator_core import EstimatorConfig
+    from scalf_gait_fsm import gait_fsm_node
+    from scalf_gait_fsm.gait_core import GaitFsmConfig
+    from scalf_planner.planner_core import PlannerConfig
+    from scalf_sim import sim_node
+    from scalf_tools.scenario import declared_params
+    from scalf_vmc import vmc_node
+
+    def types(params: list) -> dict[str, type]:
+        return {p.name: type(p.default) for p in params}
+
+    def fields(cls: type) -> dict[str, type]:
+        out = {}
+        for f in dataclasses.fields(cls):
+            d = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+            out[f.name] = list if isinstance(d, tuple) else type(d)
+        return out
+
+    def got(node: str) -> dict[str, type]:
+        return {k: type(v) for k, v in declared_params(node).items()}
+
+    assert got("sim") == types(sim_node.PARAMS)
+    assert got("estimator") == types(estimator_node.NODE_PARAMS) | fields(EstimatorConfig)
+    assert got("gait_fsm") == types(gait_fsm_node.NODE_PARAMS) | fields(GaitFsmConfig)
+    assert got("planner") == {"robot_params_file": str} | fields(PlannerConfig)
+    vmc = got("vmc")
+    assert types(vmc_node.NODE_PARAMS).items() <= vmc.items()
+    assert vmc["vmc.torso.k_x"] is float and vmc["vmc.qp_frame"] is str

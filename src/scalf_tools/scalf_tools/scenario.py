@@ -6,10 +6,17 @@ operator events and checks. `load_scenario` turns the YAML into a `Scenario` or 
 `RunSeries` (the ground-truth series of a recorded run, `series_from_run`) and returns
 `CheckResult`s with the measured value, the limit and pass/fail. The runner that starts the
 graph is `scalf_tools.scenario_run`.
+
+Node parameters (`world_params`, `params`) are checked against the type each node declares
+(`declared_params`: read from the node's source and installed config file, not imported) and
+kept in that type, so an integer parameter reaches the node as `name:=7`, a double as `7.0`.
 """
 
 from __future__ import annotations
 
+import ast
+import functools
+import importlib.util
 import math
 import re
 from dataclasses import dataclass, field
@@ -30,8 +37,9 @@ WORLD_PARAMS: dict[str, dict[str, str]] = {
                  "pendulum_x": "pendulum_x"},
 }
 NODES = ("sim", "estimator", "vmc", "gait_fsm", "planner")
+NODE_PACKAGES: dict[str, str] = {n: f"scalf_{n}" for n in NODES}   # node (= executable) -> pkg
 TOP_KEYS = ("name", "description", "paper", "world", "world_params", "duration", "events",
-            "checks", "params")
+            "checks", "params", "allow_fall")
 ACTIONS = ("gait", "cmd_vel", "push", "release_pendulum")
 FALL_HEIGHT = 0.45      # [m] as scalf_tools.analyze
 FALL_ANGLE_DEG = 45.0   # [deg]
@@ -90,13 +98,14 @@ class Scenario:
     name: str
     world: str
     duration: float
-    world_params: dict[str, float] = field(default_factory=dict)
+    world_params: dict[str, int | float] = field(default_factory=dict)  # as the sim declares
     events: list[Event] = field(default_factory=list)
     checks: list[CheckSpec] = field(default_factory=list)
     params: dict[str, dict[str, Any]] = field(default_factory=dict)
     description: str = ""
     paper: dict[str, str] = field(default_factory=dict)
     source: str = ""
+    allow_fall: bool = False          # without checks: a fall does not fail the run
 
     def push_duration(self) -> float | None:
         """The one duration all pushes share (the sim's disturbance_duration), or None."""
@@ -119,6 +128,128 @@ class Scenario:
         """The earliest event of an action."""
         evs = [e for e in self.events if e.action == action]
         return evs[0] if evs else None
+
+
+# ---------------------------------------------------------------------------- node params
+def installed_config(pkg: str, exe: str) -> Path | None:
+    """The installed `<share>/config/<exe>.yaml` of a package (what `ros2 run` nodes read)."""
+    try:
+        from ament_index_python.packages import get_package_share_directory
+
+        cfg = Path(get_package_share_directory(pkg)) / "config" / f"{exe}.yaml"
+    except (ImportError, LookupError, ValueError):
+        return None
+    return cfg if cfg.is_file() else None
+
+
+def _module_file(module: str) -> Path | None:
+    try:
+        spec = importlib.util.find_spec(module)
+    except (ImportError, ValueError):
+        return None
+    if spec is None or not spec.origin or not spec.origin.endswith(".py"):
+        return None
+    return Path(spec.origin)
+
+
+def _literal_p(node: ast.AST | None) -> tuple[str, Any] | None:
+    """(name, default) of a `P("name", default, ...)` call with literal arguments."""
+    if not (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+            and node.func.id == "P" and len(node.args) >= 2):
+        return None
+    try:
+        name, default = ast.literal_eval(node.args[0]), ast.literal_eval(node.args[1])
+    except (ValueError, TypeError, SyntaxError):
+        return None
+    return (name, default) if isinstance(name, str) else None
+
+
+def _yaml_leaves(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_yaml_leaves(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+@functools.lru_cache(maxsize=None)
+def _declared(node: str) -> tuple[tuple[str, Any], ...]:
+    import yaml
+
+    pkg = NODE_PACKAGES[node]
+    src = _module_file(f"{pkg}.{node}_node")
+    if src is None:
+        return ()
+    # P(...) entries, directly or through a helper of ros_params (robot_params_param()).
+    helpers: dict[str, tuple[str, Any]] = {}
+    lib = _module_file("scalf_description.ros_params")
+    for fn in ast.parse(lib.read_text(encoding="utf-8")).body if lib else []:
+        if isinstance(fn, ast.FunctionDef):
+            for st in ast.walk(fn):
+                if isinstance(st, ast.Return) and (p := _literal_p(st.value)) is not None:
+                    helpers[fn.name] = p
+    out: dict[str, Any] = {}
+    for n in ast.walk(ast.parse(src.read_text(encoding="utf-8"))):
+        if (isinstance(n, ast.Call) and isinstance(n.func, ast.Name) and not n.args
+                and n.func.id in helpers):
+            name, default = helpers[n.func.id]
+            out[name] = default
+        elif (p := _literal_p(n)) is not None:
+            out[p[0]] = p[1]
+    # The config file's keys: the nodes declare every one (dataclass fields, nested VMC gains).
+    cfg = installed_config(pkg, node) or src.parents[1] / "config" / f"{node}.yaml"
+    try:
+        doc = yaml.safe_load(cfg.read_text(encoding="utf-8")) or {}
+    except (OSError, yaml.YAMLError):
+        doc = {}
+    for section in doc.values():
+        if isinstance(section, dict) and isinstance(section.get("ros__parameters"), dict):
+            out.update(_yaml_leaves(section["ros__parameters"]))
+    return tuple(out.items())
+
+
+def declared_params(node: str) -> dict[str, Any]:
+    """{parameter: default} of every parameter a node (NODES) declares; {} if not found.
+
+    Read, not imported (no rclpy): the literal `P(name, default, ...)` entries of
+    `<pkg>/<node>_node.py` and the leaves of its installed `config/<node>.yaml` (nested keys
+    joined with '.'). The type of a default is the parameter's type.
+    """
+    return dict(_declared(node))
+
+
+def _param_value(v: Any, node: str, name: str, src: str, key: str) -> Any:
+    """`v` in the type node parameter `name` is declared with; ScenarioError if it is not."""
+    declared = declared_params(node)
+    if not declared:
+        raise ScenarioError(f"{_where(src, key)}: cannot check it: the parameters of node "
+                            f"'{node}' ({NODE_PACKAGES[node]}) are not found")
+    if name not in declared:
+        raise ScenarioError(f"{_where(src, key)}: node '{node}' declares no such parameter")
+    if not isinstance(v, (bool, int, float, str)):
+        raise ScenarioError(f"{_where(src, key)} must be a scalar, got {v!r}")
+    default = declared[name]
+    what = f"({node} parameter '{name}' is"
+    if isinstance(default, bool):
+        if not isinstance(v, bool):
+            raise ScenarioError(f"{_where(src, key)} must be true or false {what} a bool), "
+                                f"got {v!r}")
+    elif isinstance(default, int):
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise ScenarioError(f"{_where(src, key)} must be an integer {what} an integer), "
+                                f"got {v!r}")
+    elif isinstance(default, float):
+        v = _num(v, src, key)
+    elif isinstance(default, str):
+        if not isinstance(v, str):
+            raise ScenarioError(f"{_where(src, key)} must be a string {what} a string), "
+                                f"got {v!r}")
+    else:
+        raise ScenarioError(f"{_where(src, key)}: {node} parameter '{name}' is a "
+                            f"{type(default).__name__}; a scenario sets scalars only")
+    return v
 
 
 # ---------------------------------------------------------------------------- parsing
@@ -228,7 +359,8 @@ def parse_scenario(data: Any, src: str = "") -> Scenario:
                             f"got {world!r}")
     wp = _mapping(d.get("world_params"), src, "world_params")
     _unknown(wp, tuple(WORLD_PARAMS[world]), src, "world_params")
-    world_params = {k: _num(v, src, f"world_params.{k}") for k, v in wp.items()}
+    world_params = {k: _param_value(v, "sim", WORLD_PARAMS[world][k], src, f"world_params.{k}")
+                    for k, v in wp.items()}
     duration = _num(d["duration"], src, "duration", 0.0, 3600.0, lo_open=True)
     raw_events = d.get("events") or []
     if not isinstance(raw_events, list):
@@ -247,18 +379,20 @@ def parse_scenario(data: Any, src: str = "") -> Scenario:
     node_params: dict[str, dict[str, Any]] = {}
     for node, p in params.items():
         pm = _mapping(p, src, f"params.{node}")
-        for k, v in pm.items():
-            if not isinstance(v, (bool, int, float, str)):
-                raise ScenarioError(f"{_where(src, f'params.{node}.{k}')} must be a scalar")
-        node_params[node] = dict(pm)
+        node_params[node] = {k: _param_value(v, node, k, src, f"params.{node}.{k}")
+                             for k, v in pm.items()}
     paper = _mapping(d.get("paper"), src, "paper")
     _unknown(paper, ("section", "figure", "claim"), src, "paper")
     desc = d.get("description", "")
     if not isinstance(desc, str):
         raise ScenarioError(f"{_where(src, 'description')} must be a string")
+    allow_fall = d.get("allow_fall", False)
+    if not isinstance(allow_fall, bool):
+        raise ScenarioError(f"{_where(src, 'allow_fall')} must be true or false")
     sc = Scenario(name=name, world=world, duration=duration, world_params=world_params,
                   events=events, params=node_params, description=desc.strip(),
-                  paper={k: str(v) for k, v in paper.items()}, source=src)
+                  paper={k: str(v) for k, v in paper.items()}, source=src,
+                  allow_fall=allow_fall)
     sc.checks = [_parse_check(k, v, sc, src) for k, v in
                  _mapping(d.get("checks"), src, "checks").items()]
     return sc

@@ -7,10 +7,12 @@ with their stamps, so they act at exactly their tick); prints a progress line; s
 everything with SIGINT once the sim reached `duration` (the sim's `stop_after`) and the
 recorder has caught up; then analyses the bag (scalf_tools.analyze: DIR/metrics.json, plots),
 evaluates the checks (scalf_tools.scenario) into DIR/report.json, optionally renders
-DIR/video.mp4 (scalf_tools.scenario_video) and prints a summary table.
+DIR/video.mp4 (scalf_tools.scenario_video) and prints a summary table. A scenario without
+checks is judged by the run's health: no node died and no fall (unless `allow_fall`).
 
-Exit status: 0 every check passed, 1 a check failed, 2 bad scenario file or options, 3 the
-run itself failed (a node died, a timeout); report.json is written whenever a bag exists.
+Exit status: 0 every check passed, 1 a check failed (or, without checks, the robot fell), 2 bad
+scenario file or options, 3 the run itself failed (a node died, a timeout, a bag that cannot
+be analysed); report.json is always written. The last line printed is the verdict.
 """
 
 from __future__ import annotations
@@ -29,8 +31,8 @@ from typing import Any
 
 from scalf_tools.dds_env import localhost_dds_env
 from scalf_tools.scenario import (
-    GAITS, Scenario, ScenarioError, check_table, evaluate_checks, load_scenario,
-    series_from_run)
+    GAITS, Scenario, ScenarioError, check_table, evaluate_checks, installed_config,
+    load_scenario, series_from_run)
 
 NODES = (("scalf_sim", "sim"), ("scalf_estimator", "estimator"), ("scalf_gait_fsm", "gait_fsm"),
          ("scalf_planner", "planner"), ("scalf_vmc", "vmc"))  # in start order
@@ -38,7 +40,14 @@ TAG = "[scenario]"
 
 
 class RunError(RuntimeError):
-    """The run could not be completed (a node died, a timeout)."""
+    """The run could not be completed (a node died, a timeout); the message is one line.
+
+    `log` and `tail`: the log file of the node that died and its last lines."""
+
+    def __init__(self, message: str, log: Path | None = None, tail: str = "") -> None:
+        super().__init__(message)
+        self.log = log
+        self.tail = tail
 
 
 def say(text: str) -> None:
@@ -95,6 +104,7 @@ class Processes:
         self.log_dir = log_dir
         self.env = env
         self.children: list[Child] = []
+        self.died: list[str] = []   # "name (status rc)" of children that exited on their own
 
     def start(self, name: str, cmd: list[str]) -> Child:
         """Start `cmd` with its output in log_dir/name.log."""
@@ -121,6 +131,7 @@ class Processes:
             rc = c.proc.returncode
             if crashed and rc != 0:
                 problems.append(f"{c.name} exited on its own with status {rc}")
+                self.died.append(f"{c.name} (status {rc})")
             elif sig in ("SIGTERM", "SIGKILL"):
                 problems.append(f"{c.name} ignored SIGINT (needed {sig})")
             elif "Traceback (most recent call last)" in c.text():
@@ -154,14 +165,9 @@ def group_cpu_s(pgids: list[int]) -> dict[int, float]:
 def ros_cmd(pkg: str, exe: str, params: dict[str, Any]) -> list[str]:
     """`ros2 run pkg exe --ros-args --params-file <share>/config/exe.yaml -p k:=v ...`."""
     cmd = ["ros2", "run", pkg, exe, "--ros-args"]
-    try:
-        from ament_index_python.packages import get_package_share_directory
-
-        cfg = Path(get_package_share_directory(pkg)) / "config" / f"{exe}.yaml"
-        if cfg.exists():
-            cmd += ["--params-file", str(cfg)]
-    except (ImportError, LookupError, ValueError):
-        pass
+    cfg = installed_config(pkg, exe)
+    if cfg is not None:
+        cmd += ["--params-file", str(cfg)]
     for k, v in params.items():
         if isinstance(v, bool):
             v = "true" if v else "false"
@@ -176,8 +182,7 @@ def wait_until(pred: Any, timeout: float, what: str, procs: Processes,
     while not pred():
         dead = procs.dead()
         if dead:
-            raise RunError(f"{dead[0].name} exited while waiting for {what}:\n"
-                           + _tail(dead[0].text()))
+            raise _died(dead[0], f"while waiting for {what}")
         if time.monotonic() > deadline:
             raise RunError(f"timed out after {timeout:.0f} s waiting for {what}")
         if spin is not None:
@@ -188,6 +193,12 @@ def wait_until(pred: Any, timeout: float, what: str, procs: Processes,
 
 def _tail(text: str, n: int = 15) -> str:
     return "\n".join(text.rstrip().splitlines()[-n:])
+
+
+def _died(child: Child, when: str) -> RunError:
+    """The RunError of a child that exited on its own."""
+    return RunError(f"{child.name} exited {when} (status {child.proc.returncode}; log "
+                    f"{child.log})", child.log, _tail(child.text()))
 
 
 # ---------------------------------------------------------------------------- operator
@@ -355,8 +366,7 @@ def run_graph(sc: Scenario, out: Path, domain_id: int, timeout: float,
                 if attempt == 3 or "timed out" not in str(sys.exc_info()[1]):
                     raise
             # The VMC answers tick 0 once; if the sim's subscription matched its publisher
-            # only after that, the command is lost and both wait for ever (seen once in about
-            # fifteen runs here). A new VMC gets the re-sent tick 0 and answers again.
+            # only after that, both wait for ever. A new VMC answers the re-sent tick 0.
             say(f"the sim got no command from the VMC within 30 s: restarting the VMC "
                 f"(attempt {attempt + 2})")
             vmc.stop()
@@ -391,8 +401,7 @@ def run_graph(sc: Scenario, out: Path, domain_id: int, timeout: float,
                 next_print = t + progress_period
             dead = procs.dead()
             if dead:
-                raise RunError(f"{dead[0].name} exited during the run:\n"
-                               + _tail(dead[0].text()))
+                raise _died(dead[0], "during the run")
             if time.monotonic() > deadline:
                 raise RunError(f"timed out: {timeout:.0f} s wall for {sc.duration:g} s sim "
                                f"(reached {t:.2f} s)")
@@ -418,6 +427,7 @@ def run_graph(sc: Scenario, out: Path, domain_id: int, timeout: float,
         problems = procs.stop([c.name for c in procs.children if c.name != "record"])
         problems += procs.stop(["record"])
         facts["problems"] += problems
+        facts["died"] = list(procs.died)
         if op is not None:
             op.close()
         facts["total_wall_s"] = time.monotonic() - wall0
@@ -514,27 +524,82 @@ def main(argv: list[str] | None = None) -> None:
         facts = run_graph(sc, out, domain, timeout, args.progress)
     except RunError as exc:
         run_error = str(exc)
+        if exc.tail:
+            say(f"end of {exc.log}:")
+            print("\n".join(f"    {ln}" for ln in exc.tail.splitlines()), flush=True)
     except KeyboardInterrupt:
         run_error = "interrupted"
-    if run_error:
-        say(f"RUN FAILED: {run_error}")
-    report: dict[str, Any] = {"scenario": scenario_dict(sc), "run": dict(facts, error=run_error)}
+    sys.exit(finish(sc, out, facts, run_error, plots=not args.no_plots, video=args.video,
+                    t0=t0))
+
+
+def _one_line(text: str) -> str:
+    return "; ".join(part.strip() for part in str(text).splitlines() if part.strip())
+
+
+def run_health(sc: Scenario, metrics: dict[str, Any], run_error: str) -> dict[str, Any]:
+    """Verdict of a run without checks: the run completed (no node died: `run_error` empty)
+    and no fall (the falls metric of scalf_tools.analyze) unless the scenario allows falls."""
+    falls = ((metrics.get("metrics") or {}).get("falls") or {}).get("count")
+    ok = not run_error and falls is not None and (falls == 0 or sc.allow_fall)
+    return {"passed": ok, "run_error": run_error, "falls": falls, "allow_fall": sc.allow_fall}
+
+
+def health_line(h: dict[str, Any]) -> str:
+    """The line that stands for the check table of a scenario without checks."""
+    run = "the run failed" if h["run_error"] else "no node died"
+    falls = "n/a" if h["falls"] is None else h["falls"]
+    return (f"no checks: verdict from run health: {run}, falls {falls}"
+            f"{' (allowed)' if h['allow_fall'] else ''}  {'PASS' if h['passed'] else 'FAIL'}")
+
+
+def finish(sc: Scenario, out: Path, facts: dict[str, Any], run_error: str = "",
+           plots: bool = True, video: bool = False, t0: float | None = None) -> int:
+    """Analyse DIR/bag, judge the run, write DIR/report.json and print the tables and, last,
+    one verdict line; return the exit status (module docstring)."""
+    from scalf_tools.bagio import BagError
+
+    t0 = time.monotonic() if t0 is None else t0
+    if not run_error and facts.get("died"):
+        run_error = f"a node exited on its own before it was stopped: {', '.join(facts['died'])}"
+    report: dict[str, Any] = {"scenario": scenario_dict(sc), "run": dict(facts, error=run_error),
+                              "passed": False}
     report["run"].setdefault("problems", [])
-    if not (out / "bag" / "metadata.yaml").exists():
-        (out / "report.json").write_text(json.dumps(dict(report, passed=False), indent=2),
+
+    def failed(reason: str) -> int:
+        """No analysis: the report so far and the one line of why."""
+        (out / "report.json").write_text(json.dumps(report, indent=2, default=_jd),
                                          encoding="utf-8")
-        say(f"no bag was written; report: {out / 'report.json'}")
-        sys.exit(3)
+        for p in report["run"]["problems"]:
+            say(f"problem: {p}")
+        say(f"report {out / 'report.json'}; logs {out / 'logs'}")
+        say(f"{sc.name}: RUN FAILED: {reason}")
+        return 3
+
+    if not (out / "bag" / "metadata.yaml").exists():
+        report["analysis_error"] = "no bag was written"
+        return failed(run_error or "no bag was written")
     say("analysing the bag")
-    metrics, checks = analyse(sc, out, not args.no_plots)
+    try:
+        metrics, checks = analyse(sc, out, plots)
+    except (BagError, OSError, ValueError) as exc:
+        report["analysis_error"] = _one_line(exc)
+        return failed(run_error or f"cannot analyse the bag {out / 'bag'}: {_one_line(exc)}")
     report["metrics"] = metrics.get("metrics")
     if metrics["first_pose_s"] > 0.05:
         report["run"]["problems"].append(
             f"the bag starts at {metrics['first_pose_s']:.3f} s: the recorder missed the start")
     report["plots"] = metrics.get("plots", {})
     report["checks"] = [c.as_dict() for c in checks]
-    report["passed"] = bool(checks) and all(c.passed for c in checks) and not run_error
-    if args.video:
+    if checks:
+        report["verdict"] = "checks"
+        ok = all(c.passed for c in checks)
+    else:
+        report["verdict"] = "run health"
+        report["health"] = run_health(sc, metrics, run_error)
+        ok = report["health"]["passed"]
+    report["passed"] = ok and not run_error
+    if video:
         from scalf_tools.scenario_video import render_video
 
         path, note = render_video(sc, out / "bag", out / "video.mp4")
@@ -546,14 +611,18 @@ def main(argv: list[str] | None = None) -> None:
     for p in report["run"]["problems"]:
         say(f"problem: {p}")
     print(segment_table(report.get("metrics") or {}), flush=True)
-    print(check_table(checks), flush=True)
-    ok = report["passed"]
-    say(f"{sc.name}: {'PASSED' if ok else 'FAILED'} "
-        f"({sum(c.passed for c in checks)}/{len(checks)} checks)")
+    if checks:
+        print(check_table(checks), flush=True)
+        counts = f"{sum(c.passed for c in checks)}/{len(checks)} checks"
+    else:
+        print(health_line(report["health"]), flush=True)
+        counts = "no checks: verdict from run health"
     say(f"report {out / 'report.json'}; bag {out / 'bag'}; plots {out}/*.png; logs {out / 'logs'}")
     if run_error:
-        sys.exit(3)
-    sys.exit(0 if ok else 1)
+        say(f"{sc.name}: RUN FAILED: {run_error}")
+        return 3
+    say(f"{sc.name}: {'PASSED' if ok else 'FAILED'} ({counts})")
+    return 0 if ok else 1
 
 
 def segment_table(metrics: dict[str, Any]) -> str:
