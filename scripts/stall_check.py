@@ -136,7 +136,9 @@ def run_once(args, harness) -> dict:
     first: dict[float, float] = {}  # a re-sent tick counts from its first send
     for w, sim_t in clock:
         first[sim_t] = min(w, first.get(sim_t, w))
-    a = sorted((w, sim_t) for sim_t, w in first.items() if w >= t0)
+    # From the first step on: a reader matched late stalls the first ticks.
+    start = min(w for sim_t, w in first.items() if sim_t > 0.0)
+    a = sorted((w, sim_t) for sim_t, w in first.items() if w >= start)
     gaps = []
     for i in range(1, len(a)):
         gap = a[i][0] - a[i - 1][0]
@@ -146,7 +148,7 @@ def run_once(args, harness) -> dict:
         late = [(round(w - a[i - 1][0], 3), t, round(s, 3)) for w, t, s in chain
                 if a[i - 1][0] <= w <= a[i][0] + 0.002]
         gaps.append({"wall_gap": round(gap, 3), "sim": round(a[i - 1][1], 3),
-                     "at_wall": round(a[i - 1][0] - t0, 2), "why": classify(gap, usage),
+                     "at_wall": round(a[i - 1][0] - start, 2), "why": classify(gap, usage),
                      "cpu_wait_ms": {n: [round(c * 1e3), round(w * 1e3)]
                                      for n, (c, w) in usage.items()},
                      "last_hops": late[-6:]})

@@ -29,10 +29,20 @@ from rclpy.exceptions import (
 )
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
 from scalf_description.params import RobotParams, default_robot_yaml, load_robot_params
 
+
+# The gait inputs that lockstep consumers wait for by stamp (/gait_state, /leg_targets):
+# reliable and transient local. A volatile writer sends a reader nothing it published before
+# it matched that reader, and nothing re-sends these topics, so a VMC or planner whose reader
+# the FSM's or planner's writer matched a moment late (discovery under load) waited for the
+# first sample until input_wait ran out (docs/robustness.md, "Late matches"). Transient local
+# hands the reader the writer's history (the last `depth`) when they match.
+GAIT_INPUT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                            durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 STOP = threading.Event()  # set by SIGINT / SIGTERM in nodes started through run_node
 _SPINNING: list[Any] = []  # futures spin_events waits on; a stop signal completes them

@@ -26,8 +26,8 @@ from sensor_msgs.msg import Imu, JointState
 
 from scalf_description.params import JOINT_NAMES, joint_order
 from scalf_description.ros_params import (
-    ConfigError, P, declare_all, declare_dataclass, load_robot, robot_params_param, run_node,
-    share_file, spin_events, stamp_to_ns)
+    GAIT_INPUT_QOS, ConfigError, P, declare_all, declare_dataclass, load_robot, robot_params_param,
+    run_node, share_file, spin_events, stamp_to_ns)
 from scalf_estimator.estimator_core import (
     FAULT_CONTACT, ContactDebounce, EstimatorConfig, EstimatorCore, contact_flag_mismatch,
     contact_trust)
@@ -94,7 +94,8 @@ class EstimatorNode(Node):
         self.create_subscription(FootContacts, "/foot_contacts",
                                  lambda m: self._on(self.fc, m), RELIABLE)
         if self.p["use_gait_state"]:
-            self.create_subscription(GaitState, "/gait_state", self._on_gait, RELIABLE)
+            self.create_subscription(GaitState, "/gait_state", self._on_gait,
+                                     GAIT_INPUT_QOS)
         self.warned: set[str] = set()
 
     def _on_gait(self, msg: GaitState) -> None:

@@ -17,8 +17,8 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from scalf_description.ros_params import (
-    ConfigError, P, declare_all, declare_dataclass, run_node, share_file, spin_events,
-    stamp_to_ns)
+    GAIT_INPUT_QOS, ConfigError, P, declare_all, declare_dataclass, run_node, share_file,
+    spin_events, stamp_to_ns)
 from scalf_gait_fsm.gait_core import (
     Gait, GaitFsm, GaitFsmConfig, GaitRequest as Req, OdomState)
 from scalf_msgs.msg import FootContacts, GaitRequest, GaitState, TorsoState
@@ -92,7 +92,7 @@ class GaitFsmNode(Node):
         self.last_ns = -1
         self.last_reason = ""
         self.msg = GaitState()
-        self.pub = self.create_publisher(GaitState, "/gait_state", RELIABLE)
+        self.pub = self.create_publisher(GaitState, "/gait_state", GAIT_INPUT_QOS)
         self.create_subscription(GaitRequest, "/gait_request", self._on_request, RELIABLE)
         self.create_subscription(Twist, "/cmd_vel", self._on_cmd, RELIABLE)
         self.create_subscription(TorsoState, "/torso_state", self._on_torso, RELIABLE)

@@ -48,8 +48,8 @@ from sensor_msgs.msg import JointState
 
 from scalf_description.params import JOINT_NAMES, joint_order
 from scalf_description.ros_params import (
-    ConfigError, P, declare_all, declare_nested, load_robot, load_ros_params_section,
-    robot_params_param, run_node, share_file, spin_events, stamp_to_ns)
+    GAIT_INPUT_QOS, ConfigError, P, declare_all, declare_nested, load_robot,
+    load_ros_params_section, robot_params_param, run_node, share_file, spin_events, stamp_to_ns)
 from scalf_msgs.msg import ForceDistribution, GaitState, LegTargets as LegTargetsMsg, TorsoState
 from scalf_vmc.bridge import (
     StandSupervisor, torso_state_from_estimate, velocity_force_scale)
@@ -149,9 +149,9 @@ class VmcNode(Node):
             "/torso_state": self.create_subscription(TorsoState, "/torso_state",
                                                      self._on_torso, RELIABLE),
             "/gait_state": self.create_subscription(GaitState, "/gait_state", self._on_gait,
-                                                    RELIABLE),
+                                                    GAIT_INPUT_QOS),
             "/leg_targets": self.create_subscription(LegTargetsMsg, "/leg_targets",
-                                                     self._on_targets, RELIABLE)}
+                                                     self._on_targets, GAIT_INPUT_QOS)}
         self.start_since: float | None = None  # first command held until matched
         self.start_graph: tuple = ()
         self.settled_since = 0.0
