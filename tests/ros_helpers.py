@@ -29,7 +29,9 @@ class PdCommander:
         self.extra = extra
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         self._JointState = JointState
-        self.pub = probe.node.create_publisher(JointState, "/joint_commands", qos)
+        from scalf_description.ros_params import LOCKSTEP_QOS  # the sim's reader
+
+        self.pub = probe.node.create_publisher(JointState, "/joint_commands", LOCKSTEP_QOS)
         probe.node.create_subscription(JointState, "/joint_states", self._on_js, qos)
         self.last_stamp_ns = -1
 

@@ -23,6 +23,7 @@ from sensor_msgs.msg import JointState
 from harness import wait_for
 from ros_helpers import KD, KP
 from scalf_description.params import JOINT_NAMES, load_robot_params
+from scalf_description.ros_params import LOCKSTEP_QOS
 from scalf_msgs.msg import FootContacts, TorsoState
 
 QOS = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)  # a slow probe loses nothing
@@ -44,7 +45,7 @@ class EstimatorGatedPd:
         self.joints: dict[int, JointState] = {}
         self.estimated: set[int] = set()
         qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-        self.pub = probe.node.create_publisher(JointState, "/joint_commands", qos)
+        self.pub = probe.node.create_publisher(JointState, "/joint_commands", LOCKSTEP_QOS)
         probe.node.create_subscription(JointState, "/joint_states", self._on_joints, qos)
         probe.node.create_subscription(TorsoState, "/torso_state", self._on_estimate, qos)
 

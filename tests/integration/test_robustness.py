@@ -222,14 +222,16 @@ def test_vmc_sigkill_damps_records_and_restarts_to_a_stand(graph, probe, tmp_pat
     op.wait_until(_trot(op, probe) + 1.0)
     sim = _child(graph, "sim")
     t_kill = op.clock()
-    wall_kill = time.monotonic()
+    wall_kill = time.time()  # the clock of the nodes' log stamps
     _kill(_child(graph, "vmc"))
     wait_for(lambda: "applying joint damping" in sim.log(), 10.0, "the sim to damp")
-    noticed = time.monotonic() - wall_kill
+    # When the sim damped, by its own log stamp: the test's polling adds nothing to it.
+    m = re.search(r"\[ERROR\] \[(\d+\.\d+)\] \[sim\]: no /joint_commands for 0.50 s "
+                  r"\(wall\): applying joint damping", sim.log())
+    assert m, "the sim says why"
+    noticed = float(m.group(1)) - wall_kill
     print(f"VMC killed at {t_kill:.2f} s sim; the sim damped after {noticed:.2f} s wall")
     assert noticed < 0.5 + 1.0, "damping within command_timeout = 0.5 s (wall), + slack"
-    assert re.search(r"\[ERROR\].*no /joint_commands for 0.50 s \(wall\): applying joint "
-                     r"damping", sim.log()), "the sim says why"
     t_damp = op.clock()
     op.wait_until(t_damp + 1.0, 30.0)  # still publishing, stepping in real time
     w = op.window(t_kill, t_damp + 1.0)
@@ -598,6 +600,11 @@ def test_cpu_hog_gives_the_same_lockstep_trajectory(graph, probe, tmp_path: Path
 
     a, wall_a = _lockstep_trot(graph, probe, t_end)
     assert not timed_out(graph), "a gait input lagged past input_wait in the idle run"
+    # The idle graph goes on stepping flat out once the probe stops waiting: stop it, so the
+    # hogged run shares the machine with the hog alone (with both, a woken node waited up to
+    # 0.3 s for a CPU: docs/robustness.md, "Late matches and the hog test").
+    problems = graph.stop()
+    assert not problems, problems
     hog = subprocess.Popen([sys.executable, "-c", HOG.format(s=300)])
     try:
         if len(os.sched_getaffinity(0)) > 1:

@@ -18,6 +18,7 @@ from sensor_msgs.msg import JointState
 from harness import wait_for
 from scalf_description.kinematics import LegKinematics
 from scalf_description.params import load_robot_params
+from scalf_description.ros_params import LOCKSTEP_QOS
 from scalf_msgs.msg import FootContacts, ForceDistribution, LegTargets
 
 QOS = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)  # a slow probe loses nothing
@@ -68,7 +69,7 @@ def test_stand_hold_push_and_height(graph, probe) -> None:
                        ("/force_distribution", ForceDistribution)):
         probe.subscribe(topic, typ, QOS)
     height = {"h": ROBOT.stand_height}
-    tgt_pub = probe.node.create_publisher(LegTargets, "/leg_targets", QOS)
+    tgt_pub = probe.node.create_publisher(LegTargets, "/leg_targets", LOCKSTEP_QOS)
 
     def planner(msg: Odometry) -> None:  # the test plays the planner: height targets
         lt = LegTargets()

@@ -35,14 +35,16 @@ from rclpy.signals import SignalHandlerOptions
 from scalf_description.params import RobotParams, default_robot_yaml, load_robot_params
 
 
-# The gait inputs that lockstep consumers wait for by stamp (/gait_state, /leg_targets):
-# reliable and transient local. A volatile writer sends a reader nothing it published before
-# it matched that reader, and nothing re-sends these topics, so a VMC or planner whose reader
-# the FSM's or planner's writer matched a moment late (discovery under load) waited for the
-# first sample until input_wait ran out (docs/robustness.md, "Late matches"). Transient local
-# hands the reader the writer's history (the last `depth`) when they match.
-GAIT_INPUT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                            durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# The lockstep chain's contract topics (/joint_states, /imu, /foot_contacts, /torso_state,
+# /gait_state, /leg_targets, /joint_commands), writers and readers alike: reliable, keep-last
+# 100 and transient local. Every consumer waits for a tick's sample by stamp. A match has two
+# sides, discovered separately, and under load the writer's side can lag: a volatile writer
+# sends a reader nothing it published before it matched that reader, and after the first
+# command nothing is re-sent, so a node that missed the first ready tick's sample stalled
+# lockstep until the VMC's input_wait ran out (docs/robustness.md, "Late matches"). Transient
+# local hands the reader the writer's last 100 samples when the match completes.
+LOCKSTEP_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 STOP = threading.Event()  # set by SIGINT / SIGTERM in nodes started through run_node
 _SPINNING: list[Any] = []  # futures spin_events waits on; a stop signal completes them

@@ -26,7 +26,7 @@ from sensor_msgs.msg import Imu, JointState
 
 from scalf_description.params import JOINT_NAMES, joint_order
 from scalf_description.ros_params import (
-    GAIT_INPUT_QOS, ConfigError, P, declare_all, declare_dataclass, load_robot, robot_params_param,
+    LOCKSTEP_QOS, ConfigError, P, declare_all, declare_dataclass, load_robot, robot_params_param,
     run_node, share_file, spin_events, stamp_to_ns)
 from scalf_estimator.estimator_core import (
     FAULT_CONTACT, ContactDebounce, EstimatorConfig, EstimatorCore, contact_flag_mismatch,
@@ -87,15 +87,15 @@ class EstimatorNode(Node):
         self.ts = TorsoState()
         self.ts.header.frame_id = self.p["odom_frame"]
         self.pub_odom = self.create_publisher(Odometry, "/odom", RELIABLE)
-        self.pub_ts = self.create_publisher(TorsoState, "/torso_state", RELIABLE)
+        self.pub_ts = self.create_publisher(TorsoState, "/torso_state", LOCKSTEP_QOS)
         self.create_subscription(JointState, "/joint_states",
-                                 lambda m: self._on(self.js, m), RELIABLE)
-        self.create_subscription(Imu, "/imu", lambda m: self._on(self.imu, m), RELIABLE)
+                                 lambda m: self._on(self.js, m), LOCKSTEP_QOS)
+        self.create_subscription(Imu, "/imu", lambda m: self._on(self.imu, m), LOCKSTEP_QOS)
         self.create_subscription(FootContacts, "/foot_contacts",
-                                 lambda m: self._on(self.fc, m), RELIABLE)
+                                 lambda m: self._on(self.fc, m), LOCKSTEP_QOS)
         if self.p["use_gait_state"]:
             self.create_subscription(GaitState, "/gait_state", self._on_gait,
-                                     GAIT_INPUT_QOS)
+                                     LOCKSTEP_QOS)
         self.warned: set[str] = set()
 
     def _on_gait(self, msg: GaitState) -> None:

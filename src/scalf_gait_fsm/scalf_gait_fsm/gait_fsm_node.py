@@ -17,7 +17,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from scalf_description.ros_params import (
-    GAIT_INPUT_QOS, ConfigError, P, declare_all, declare_dataclass, run_node, share_file,
+    LOCKSTEP_QOS, ConfigError, P, declare_all, declare_dataclass, run_node, share_file,
     spin_events, stamp_to_ns)
 from scalf_gait_fsm.gait_core import (
     Gait, GaitFsm, GaitFsmConfig, GaitRequest as Req, OdomState)
@@ -92,12 +92,12 @@ class GaitFsmNode(Node):
         self.last_ns = -1
         self.last_reason = ""
         self.msg = GaitState()
-        self.pub = self.create_publisher(GaitState, "/gait_state", GAIT_INPUT_QOS)
+        self.pub = self.create_publisher(GaitState, "/gait_state", LOCKSTEP_QOS)
         self.create_subscription(GaitRequest, "/gait_request", self._on_request, RELIABLE)
         self.create_subscription(Twist, "/cmd_vel", self._on_cmd, RELIABLE)
-        self.create_subscription(TorsoState, "/torso_state", self._on_torso, RELIABLE)
+        self.create_subscription(TorsoState, "/torso_state", self._on_torso, LOCKSTEP_QOS)
         self.create_subscription(FootContacts, "/foot_contacts",
-                                 lambda m: self._on(self.fc, m), RELIABLE)
+                                 lambda m: self._on(self.fc, m), LOCKSTEP_QOS)
         self.warned: set[str] = set()
 
     def _warn_once(self, key: str, text: str) -> None:

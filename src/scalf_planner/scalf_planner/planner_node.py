@@ -17,7 +17,7 @@ from sensor_msgs.msg import JointState
 from scalf_description.kinematics import LegKinematics
 from scalf_description.params import joint_order
 from scalf_description.ros_params import (
-    GAIT_INPUT_QOS, ConfigError, declare_all, declare_dataclass, load_robot, robot_params_param,
+    LOCKSTEP_QOS, ConfigError, declare_all, declare_dataclass, load_robot, robot_params_param,
     run_node, share_file, spin_events, stamp_to_ns)
 from scalf_gait_fsm.gait_fsm_node import odom_state
 from scalf_msgs.msg import GaitState, LegTargets, TorsoState
@@ -77,13 +77,13 @@ class PlannerNode(Node):
         self.last_ns = -1
         self.msg = LegTargets()
         self.msg.header.frame_id = "base_link"
-        self.pub = self.create_publisher(LegTargets, "/leg_targets", GAIT_INPUT_QOS)
+        self.pub = self.create_publisher(LegTargets, "/leg_targets", LOCKSTEP_QOS)
         self.create_subscription(GaitState, "/gait_state", lambda m: self._on(self.gait, m),
-                                 GAIT_INPUT_QOS)
+                                 LOCKSTEP_QOS)
         self.create_subscription(TorsoState, "/torso_state", lambda m: self._on(self.odom, m),
-                                 RELIABLE)
+                                 LOCKSTEP_QOS)
         self.create_subscription(JointState, "/joint_states", lambda m: self._on(self.js, m),
-                                 RELIABLE)
+                                 LOCKSTEP_QOS)
 
     def _on(self, buf: dict, msg) -> None:
         ns = stamp_to_ns(msg.header.stamp)

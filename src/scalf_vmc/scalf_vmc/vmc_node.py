@@ -48,7 +48,7 @@ from sensor_msgs.msg import JointState
 
 from scalf_description.params import JOINT_NAMES, joint_order
 from scalf_description.ros_params import (
-    GAIT_INPUT_QOS, ConfigError, P, declare_all, declare_nested, load_robot,
+    LOCKSTEP_QOS, ConfigError, P, declare_all, declare_nested, load_robot,
     load_ros_params_section, robot_params_param, run_node, share_file, spin_events, stamp_to_ns)
 from scalf_msgs.msg import ForceDistribution, GaitState, LegTargets as LegTargetsMsg, TorsoState
 from scalf_vmc.bridge import (
@@ -140,18 +140,18 @@ class VmcNode(Node):
         self.wrench.header.frame_id = self.p["base_frame"]
         self.fd = ForceDistribution()
         self.fd.header.frame_id = self.p["base_frame"]
-        self.pub_cmd = self.create_publisher(JointState, "/joint_commands", RELIABLE)
+        self.pub_cmd = self.create_publisher(JointState, "/joint_commands", LOCKSTEP_QOS)
         self.pub_wrench = self.create_publisher(WrenchStamped, "/torso_wrench", RELIABLE)
         self.pub_fd = self.create_publisher(ForceDistribution, "/force_distribution", RELIABLE)
         self.subs = {
             "/joint_states": self.create_subscription(
-                JointState, "/joint_states", lambda m: self._on(self.js, m), RELIABLE),
+                JointState, "/joint_states", lambda m: self._on(self.js, m), LOCKSTEP_QOS),
             "/torso_state": self.create_subscription(TorsoState, "/torso_state",
-                                                     self._on_torso, RELIABLE),
+                                                     self._on_torso, LOCKSTEP_QOS),
             "/gait_state": self.create_subscription(GaitState, "/gait_state", self._on_gait,
-                                                    GAIT_INPUT_QOS),
+                                                    LOCKSTEP_QOS),
             "/leg_targets": self.create_subscription(LegTargetsMsg, "/leg_targets",
-                                                     self._on_targets, GAIT_INPUT_QOS)}
+                                                     self._on_targets, LOCKSTEP_QOS)}
         self.start_since: float | None = None  # first command held until matched
         self.start_graph: tuple = ()
         self.settled_since = 0.0
