@@ -7,4 +7,4 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 # shellcheck disable=SC1091
 source "$ROOT/scripts/env.sh"
-exec python -m scalf_tools.analyze "$@"
+exec python -m scalf_tools.evaluation.analyze "$@"

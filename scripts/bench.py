@@ -104,7 +104,7 @@ def lockstep(out: Path, rates: list[int], seconds: float, env: dict[str, str],
             sc.write_text(scenario_yaml(gait, rate, seconds))
             load0 = os.getloadavg()[0]
             say(f"lockstep {gait} at {rate} Hz ({name}) ...")
-            rc, _ = run([sys.executable, "-m", "scalf_tools.scenario_run", str(sc),
+            rc, _ = run([sys.executable, "-m", "scalf_tools.operator.scenario_run", str(sc),
                          "--out", str(d / "run"), "--no-plots", "--progress", "5"],
                         d / "run.log", env)
             row: dict[str, Any] = {"gait": gait, "rate_hz": rate, "status": rc,

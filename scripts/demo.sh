@@ -20,7 +20,7 @@ args=(--out "$OUT" --progress 1)
 [ "${DEMO_VIDEO:-1}" = 0 ] || args+=(--video)
 echo "[demo] showcase: 13 s of sim time in lockstep (wall time depends on the machine's load)"
 set +e
-python -m scalf_tools.scenario_run "$ROOT/scenarios/showcase.yaml" "${args[@]}"
+python -m scalf_tools.operator.scenario_run "$ROOT/scenarios/showcase.yaml" "${args[@]}"
 rc=$?
 set -e
 echo "[demo] done in $(( $(date +%s) - t0 )) s (set-up included), exit status $rc"

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# docs/results.md from the scenario reports (scalf_tools.results): paper figure vs ours for
+# docs/results.md from the scenario reports (scalf_tools.evaluation.results): paper figure vs ours for
 # every paper scenario, with the plots copied to docs/results/<scenario>/.
 #   scripts/results.sh [--run [NAME...]] [--reports DIR]
 #   --run [NAME...]  first run the scenarios (default: all of them, one after the other) with
@@ -24,13 +24,13 @@ source "$ROOT/scripts/env.sh"
 if [ "$run" = 1 ]; then
   if [ "${#names[@]}" = 0 ]; then
     mapfile -t names < <(python -c \
-      'from scalf_tools.results import PAPER_SCENARIOS as s; print("\n".join(s))')
+      'from scalf_tools.evaluation.results import PAPER_SCENARIOS as s; print("\n".join(s))')
   fi
   for n in "${names[@]}"; do
     echo "[results] running $n"
-    python -m scalf_tools.scenario_run "$ROOT/scenarios/$n.yaml" --out "$reports/$n" \
+    python -m scalf_tools.operator.scenario_run "$ROOT/scenarios/$n.yaml" --out "$reports/$n" \
       --progress 5 || echo "[results] $n exited with status $?"
   done
 fi
 cd "$ROOT"
-exec python -m scalf_tools.results --reports "$reports" --doc "$ROOT/docs/results.md"
+exec python -m scalf_tools.evaluation.results --reports "$reports" --doc "$ROOT/docs/results.md"

@@ -12,4 +12,4 @@ case "${1:-}" in -h|--help|"") sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exi
 "$ROOT/scripts/setup.sh"
 # shellcheck disable=SC1091
 source "$ROOT/scripts/env.sh"
-exec python -m scalf_tools.scenario_run "$@"
+exec python -m scalf_tools.operator.scenario_run "$@"

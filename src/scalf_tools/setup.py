@@ -23,11 +23,11 @@ setup(
     entry_points={
         "console_scripts": [
             "msg_selftest = scalf_tools.msg_selftest:main",
-            "demo_operator = scalf_tools.demo_operator:main",
-            "record = scalf_tools.record_node:main",
-            "replay = scalf_tools.replay_node:main",
-            "analyze = scalf_tools.analyze:main",
-            "teleop_keyboard = scalf_tools.teleop_keyboard_node:main",
+            "demo_operator = scalf_tools.operator.demo_operator:main",
+            "record = scalf_tools.bag.record_node:main",
+            "replay = scalf_tools.bag.replay_node:main",
+            "analyze = scalf_tools.evaluation.analyze:main",
+            "teleop_keyboard = scalf_tools.operator.teleop_keyboard_node:main",
             "bench_realtime = scalf_tools.bench_realtime:main",
         ],
     },

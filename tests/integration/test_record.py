@@ -32,7 +32,7 @@ from sensor_msgs.msg import Imu, JointState, Range
 from harness import ROOT, Child, Graph, Probe, next_domain_id, wait_for
 from ros_helpers import PdCommander
 from scalf_msgs.msg import FootContacts, TorsoState
-from scalf_tools.bagio import RosbagsBag, SalvagedBag, open_bag
+from scalf_tools.bag import RosbagsBag, SalvagedBag, open_bag
 
 PERIOD_NS = 2_000_000          # 500 Hz control (the sim's default)
 STOP_AFTER = 2.0               # [s] sim time

@@ -24,7 +24,7 @@ from graph_helpers import NODES, QOS, Operator, ns_of
 from harness import ROOT, wait_for
 from scalf_msgs.msg import (
     FootContacts, ForceDistribution, GaitRequest, GaitState, LegTargets, TorsoState)
-from scalf_tools.bagio import RosbagsBag, open_bag
+from scalf_tools.bag import RosbagsBag, open_bag
 
 TROT_LIMITS = (-0.8, 2.6, 0.3, 0.5)  # gait_fsm.yaml trot (vx_min, vx_max, vy_max, wz_max)
 # [s] how far the probe's /clock may trail the sim's newest tick (10 ticks at 500 Hz)

@@ -1,4 +1,4 @@
-"""Bag analysis (`scalf_tools.analyze`) on synthetic bags with known answers.
+"""Bag analysis (`scalf_tools.evaluation`) on synthetic bags with known answers.
 
 The main bag is written with rosbags' own Writer (MCAP storage), so the analysis is checked
 against bags from another writer than ours; the latency bag is written with our BagWriter,
@@ -16,9 +16,10 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from harness import ROOT
-from scalf_tools.analyze import analyze, flight_mask, intervals
-from scalf_tools.bagio import BagWriter, make_qos
-from scalf_tools.typesupport import TypeRegistry, share_dirs
+from scalf_tools.evaluation.analyze import analyze
+from scalf_tools.evaluation.criteria import flight_mask, intervals
+from scalf_tools.bag import BagWriter, make_qos
+from scalf_tools.bag.typesupport import TypeRegistry, share_dirs
 
 DT_NS = 5_000_000                 # 200 Hz
 N = 1201                          # ticks 0..1200: 0 .. 6 s

@@ -1,4 +1,4 @@
-"""Bag writing/reading (`scalf_tools.bagio`) and the pure recorder/replay cores."""
+"""Bag writing/reading (`scalf_tools.bag`) and the pure recorder/replay cores."""
 
 from __future__ import annotations
 
@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 from harness import ROOT
-from scalf_tools.bagio import BagWriter, RosbagsBag, SalvagedBag, make_qos, open_bag
-from scalf_tools.recorder_core import (LossCounter, SimTimeStamper, TopicFilter,
+from scalf_tools.bag import BagWriter, RosbagsBag, SalvagedBag, make_qos, open_bag
+from scalf_tools.bag.recorder_core import (LossCounter, SimTimeStamper, TopicFilter,
                                        subscription_qos)
-from scalf_tools.replay_core import Timing, publisher_qos, select_topics
-from scalf_tools.typesupport import TypeRegistry, share_dirs
+from scalf_tools.bag.replay_core import Timing, publisher_qos, select_topics
+from scalf_tools.bag.typesupport import TypeRegistry, share_dirs
 
 FC = "scalf_msgs/msg/FootContacts"
 MS = 1_000_000

@@ -8,9 +8,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from scalf_tools.scenario import (
-    RunSeries, ScenarioError, check_table, evaluate_checks, flight_phases, gait_sequence,
-    load_scenario, parse_scenario, recovery, return_crossings)
+from scalf_tools.evaluation.checks import (RunSeries, evaluate_checks, gait_sequence,
+                                           return_crossings)
+from scalf_tools.evaluation.criteria import flight_phases, recovery
+from scalf_tools.evaluation.tables import check_table
+from scalf_tools.scenario.parse import load_scenario, parse_scenario
+from scalf_tools.scenario.validate import ScenarioError
 
 ROOT = Path(__file__).resolve().parents[2]
 BASE = {"name": "s", "world": "flat", "duration": 10.0}
@@ -243,7 +246,7 @@ def test_declared_params_agree_with_the_nodes() -> None:
     from scalf_gait_fsm.gait_core import GaitFsmConfig
     from scalf_planner.planner_core import PlannerConfig
     from scalf_sim import sim_node
-    from scalf_tools.scenario import declared_params
+    from scalf_tools.scenario.params import declared_params
     from scalf_vmc import vmc_node
 
     def types(params: list) -> dict[str, type]:

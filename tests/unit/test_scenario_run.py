@@ -1,4 +1,4 @@
-"""The scenario runner's verdict (`scalf_tools.scenario_run.main`) without a ROS graph.
+"""The scenario runner's verdict (`scalf_tools.operator.scenario_run.main`) without a ROS graph.
 
 `run_graph` (which starts the nodes) is replaced by a stand-in that writes a synthetic bag
 and returns the facts of a run, or raises the RunError of a failed one; everything after it
@@ -16,10 +16,10 @@ import numpy as np
 import pytest
 
 from harness import ROOT
-from scalf_tools import scenario_run
-from scalf_tools.bagio import BagWriter, make_qos
-from scalf_tools.scenario_run import RunError, ros_cmd
-from scalf_tools.typesupport import TypeRegistry, share_dirs
+from scalf_tools.operator import scenario_run
+from scalf_tools.bag import BagWriter, make_qos
+from scalf_tools.operator.processes import RunError, ros_cmd
+from scalf_tools.bag.typesupport import TypeRegistry, share_dirs
 
 ODOM = "nav_msgs/msg/Odometry"
 
@@ -144,7 +144,7 @@ def test_no_checks_verdict_from_run_health(
 
 def test_no_checks_a_fall_fails_unless_the_scenario_allows_it(
         tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture) -> None:
-    """No checks: a fall (scalf_tools.analyze's criteria) fails the run; allow_fall: true
+    """No checks: a fall (scalf_tools.evaluation.criteria) fails the run; allow_fall: true
     lets it pass."""
     z = np.where(np.arange(201) > 150, 0.3, 0.8)
     code, lines, _, report = _main(tmp_path, monkeypatch, capsys, _clean(z))
@@ -159,7 +159,7 @@ def test_no_checks_a_fall_fails_unless_the_scenario_allows_it(
 
 def test_sim_command_passes_an_integer_parameter_as_an_integer(tmp_path: Path) -> None:
     """world_params: {rough_seed: 7} reaches the sim as rough_seed:=7 (an INTEGER)."""
-    from scalf_tools.scenario import load_scenario
+    from scalf_tools.scenario.parse import load_scenario
 
     f = tmp_path / "r.yaml"
     f.write_text("name: r\nworld: rough\nduration: 2.0\n"

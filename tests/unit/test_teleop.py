@@ -1,10 +1,10 @@
-"""Unit tests of the keyboard teleop logic (scalf_tools.teleop_core), no ROS."""
+"""Unit tests of the keyboard teleop logic (scalf_tools.operator.teleop_core), no ROS."""
 
 from __future__ import annotations
 
 import pytest
 
-from scalf_tools.teleop_core import (AUTO, FLYING_TROT, STAND, TROT, GaitView, KeyDecoder,
+from scalf_tools.operator.teleop_core import (AUTO, FLYING_TROT, STAND, TROT, GaitView, KeyDecoder,
                                      TeleopConfig, TeleopCore, status_line)
 
 

@@ -1,6 +1,7 @@
 """docs/results.md from the scenario reports: paper figure vs ours, pass/fail, plots.
 
-`scripts/results.sh [--run] [--reports DIR] [--doc FILE]` = `python -m scalf_tools.results`.
+`scripts/results.sh [--run] [--reports DIR] [--doc FILE]` =
+`python -m scalf_tools.evaluation.results`.
 For every paper scenario (PAPER_SCENARIOS, in this order) it reads
 `<reports>/<name>/report.json` (written by scripts/run_scenario.sh), copies the scenario's
 plots to `docs/results/<name>/` and writes one table row per check: the paper's figure, our
@@ -18,7 +19,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from scalf_tools.scenario import format_value
+from scalf_tools.evaluation.tables import format_value
 
 PAPER_SCENARIOS = ("eight_shape", "pendulum_impact", "transitions", "slope_30deg",
                    "top_speed_trot", "top_speed_flying_trot", "showcase")
@@ -89,7 +90,7 @@ def build(root: Path, reports: Path, doc: Path) -> tuple[str, int]:
         sec = sc.get("paper", {}).get("section", "")
         checks = rep.get("checks", [])
         try:   # the paper's figures as the scenario file states them now
-            from scalf_tools.scenario import load_scenario
+            from scalf_tools.scenario.parse import load_scenario
 
             papers = {c.name: c.paper for c in load_scenario(
                 root / "scenarios" / f"{name}.yaml").checks}
@@ -168,7 +169,8 @@ def _rel(p: Path, root: Path) -> str:
 
 
 def main(argv: list[str] | None = None) -> None:
-    """CLI: `python -m scalf_tools.results [--reports DIR] [--doc FILE] [--root DIR]`."""
+    """CLI: `python -m scalf_tools.evaluation.results [--reports DIR] [--doc FILE]
+    [--root DIR]`."""
     ap = argparse.ArgumentParser(prog="results.sh", description=__doc__.split("\n")[0])
     ap.add_argument("--root", default=".", help="repository root (default .)")
     ap.add_argument("--reports", default="out/scenarios",

@@ -4,7 +4,7 @@ teleop_twist_keyboard).
 Reads single keys from the terminal (ICANON and ECHO off, restored on every exit path),
 publishes /cmd_vel (geometry_msgs/Twist, base_link) on each key and every 1/`repeat_rate` s,
 and /gait_request (scalf_msgs/GaitRequest) on the gait keys; shows the command and the gait
-FSM's /gait_state on one status line. The key logic is `scalf_tools.teleop_core`.
+FSM's /gait_state on one status line. The key logic is `scalf_tools.operator.teleop_core`.
 
 Ctrl-C, Ctrl-D, SIGTERM or a closed terminal: publish a zero command, restore the terminal,
 exit 0. stdin that is not a terminal: one line saying so, exit 2.
@@ -33,7 +33,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from scalf_description.ros_params import ConfigError, P, declare_all
 from scalf_msgs.msg import GaitRequest, GaitState
-from scalf_tools.teleop_core import (GAIT_NAMES, HELP, GaitView, KeyDecoder, TeleopConfig,
+from scalf_tools.operator.teleop_core import (GAIT_NAMES, HELP, GaitView, KeyDecoder, TeleopConfig,
                                      TeleopCore, status_line)
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Iterable
 
-from scalf_tools.recorder_core import TopicFilter
+from scalf_tools.bag.recorder_core import TopicFilter
 
 
 def select_topics(available: Iterable[str], topics: list[str], regex: str = "",

@@ -34,10 +34,10 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from scalf_description.ros_params import STOP, ConfigError, P, declare_all, run_node
-from scalf_tools.bagio import Bag, BagError, open_bag
+from scalf_tools.bag import Bag, BagError, open_bag
 from scalf_tools.msg_utils import msg_class
 from scalf_tools.node_utils import declare_string_array
-from scalf_tools.replay_core import Timing, publisher_qos, select_topics
+from scalf_tools.bag.replay_core import Timing, publisher_qos, select_topics
 
 PARAMS = [
     P("bag", "", "bag directory or .mcap file to replay [path]", read_only=True),

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from scalf_tools.scenario import WORLD_PARAMS, Scenario
+from scalf_tools.scenario.model import WORLD_PARAMS, Scenario
 
 WIDTH, HEIGHT, FPS = 480, 270, 20   # software EGL here: about 0.1 s per frame at this size
 
@@ -36,7 +36,7 @@ def _world_kwargs(sc: Scenario) -> dict[str, Any]:
 
 
 def _series(bag: Any) -> tuple[Any, dict[int, Any]]:
-    from scalf_tools.analyze import _load_pose, _stamp
+    from scalf_tools.evaluation.run_data import _load_pose, _stamp
 
     gt = _load_pose(bag, "/ground_truth/odom")
     if gt is None:
@@ -62,7 +62,7 @@ def render_video(sc: Scenario, bag_path: Path, out: Path, fps: int = FPS,
 
         from scalf_description.params import joint_order
         from scalf_sim.sim_core import SimCore
-        from scalf_tools.bagio import open_bag
+        from scalf_tools.bag import open_bag
 
         core = SimCore(sc.world, _world_kwargs(sc))
         model, data = core.model, core.data

@@ -8,11 +8,11 @@ from typing import Any
 
 import numpy as np
 
-from scalf_tools.scenario import GAIT_NAMES, Scenario
+from scalf_tools.scenario.model import GAIT_NAMES, Scenario
 
 
 def plot_scenario(run: Any, sc: Scenario, out: Path) -> str | None:
-    """Write out/scenario.png from analyze.RunData; return its path (None: no pose)."""
+    """Write out/scenario.png from run_data.RunData; return its path (None: no pose)."""
     p = run.gt if run.gt is not None else run.est
     if p is None:
         return None

@@ -42,12 +42,12 @@ from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 
 from scalf_description.ros_params import ConfigError, P, declare_all
-from scalf_tools.bagio import BagError, BagWriter, make_qos
+from scalf_tools.bag import BagError, BagWriter, make_qos
 from scalf_tools.msg_utils import msg_class
 from scalf_tools.node_utils import declare_string_array
-from scalf_tools.recorder_core import (LossCounter, SimTimeStamper, Stamped, TopicFilter,
+from scalf_tools.bag.recorder_core import (LossCounter, SimTimeStamper, Stamped, TopicFilter,
                                        subscription_qos)
-from scalf_tools.typesupport import TypeRegistry, UnknownTypeError
+from scalf_tools.bag.typesupport import TypeRegistry, UnknownTypeError
 
 PARAMS = [
     P("output", "", "bag directory to create (must not exist) [path]", read_only=True),

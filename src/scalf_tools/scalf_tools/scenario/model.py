@@ -1,0 +1,104 @@
+"""The parsed scenario and the names a scenario file may use (no rclpy)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+GAITS: dict[str, int] = {"stand": 0, "trot": 1, "flying_trot": 2, "auto": 3}
+GAIT_NAMES: dict[int, str] = {0: "stand", 1: "trot", 2: "flying_trot"}
+# world -> {scenario world_params key: sim node parameter}
+WORLD_PARAMS: dict[str, dict[str, str]] = {
+    "flat": {},
+    "block": {},
+    "slope": {"slope_deg": "slope_deg", "friction": "friction"},
+    "rough": {"friction": "friction", "rough_seed": "rough_seed"},
+    "pendulum": {"pendulum_mass": "pendulum_mass", "pendulum_height": "pendulum_height",
+                 "pendulum_x": "pendulum_x"},
+}
+NODES = ("sim", "estimator", "vmc", "gait_fsm", "planner")
+NODE_PACKAGES: dict[str, str] = {n: f"scalf_{n}" for n in NODES}   # node (= executable) -> pkg
+TOP_KEYS = ("name", "description", "paper", "world", "world_params", "duration", "events",
+            "checks", "params", "allow_fall")
+ACTIONS = ("gait", "cmd_vel", "push", "release_pendulum")
+
+
+@dataclass(frozen=True)
+class Event:
+    """One operator action at sim time t."""
+
+    t: float
+    action: str                       # one of ACTIONS
+    value: Any                        # gait name | (vx, vy, wz) | Push | None
+    label: str = ""
+
+    def describe(self) -> str:
+        """Short text for progress lines and reports."""
+        if self.label:
+            return self.label
+        if self.action == "gait":
+            return f"gait {self.value}"
+        if self.action == "cmd_vel":
+            return "cmd_vel vx={:.2f} vy={:.2f} wz={:.2f}".format(*self.value)
+        if self.action == "push":
+            return "push [{:.0f}, {:.0f}, {:.0f}] N".format(*self.value.force)
+        return "release pendulum"
+
+
+@dataclass(frozen=True)
+class Push:
+    """A torso push in the world frame, from its stamp for `duration` s."""
+
+    force: tuple[float, float, float]
+    torque: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    duration: float | None = None     # None: the sim's disturbance_duration
+
+
+@dataclass(frozen=True)
+class CheckSpec:
+    """A check as written in the file: kind, limit, its parameters, the paper's figure."""
+
+    name: str
+    limit: Any
+    params: dict[str, Any]
+    paper: Any = None
+    note: str = ""
+
+
+@dataclass
+class Scenario:
+    """A parsed, validated scenario."""
+
+    name: str
+    world: str
+    duration: float
+    world_params: dict[str, int | float] = field(default_factory=dict)  # as the sim declares
+    events: list[Event] = field(default_factory=list)
+    checks: list[CheckSpec] = field(default_factory=list)
+    params: dict[str, dict[str, Any]] = field(default_factory=dict)
+    description: str = ""
+    paper: dict[str, str] = field(default_factory=dict)
+    source: str = ""
+    allow_fall: bool = False          # without checks: a fall does not fail the run
+
+    def push_duration(self) -> float | None:
+        """The one duration all pushes share (the sim's disturbance_duration), or None."""
+        ds = {e.value.duration for e in self.events if e.action == "push"} - {None}
+        return ds.pop() if ds else None
+
+    def sim_params(self) -> dict[str, Any]:
+        """Parameters of the sim node: world, world parameters, push duration, stop time."""
+        p: dict[str, Any] = {"world": self.world, "mode": "lockstep",
+                             "stop_after": float(self.duration)}
+        for key, value in self.world_params.items():
+            p[WORLD_PARAMS[self.world][key]] = value
+        d = self.push_duration()
+        if d is not None:
+            p["disturbance_duration"] = d
+        p.update(self.params.get("sim", {}))
+        return p
+
+    def first_event(self, action: str) -> Event | None:
+        """The earliest event of an action."""
+        evs = [e for e in self.events if e.action == action]
+        return evs[0] if evs else None
