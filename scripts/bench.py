@@ -278,6 +278,8 @@ def _qrow(name: str, v: Any) -> str:
 
 def markdown(res: dict[str, Any], cmd: str) -> str:
     """docs/benchmarks.md."""
+    from scalf_tools.evaluation.criteria import FALL_HEIGHT
+
     m = res["machine"]
     gen = res.get("generated_by") or f"`{cmd}` ({res['wall_min']:.1f} min)"
     out = ["# Benchmarks (issue 12)", "",
@@ -342,7 +344,7 @@ def markdown(res: dict[str, Any], cmd: str) -> str:
                        f"{r.get('periods', 'n/a')} | {r.get('one_tick_late', 'n/a')} | "
                        f"{r.get('not_stepped', 'n/a')} | {_f(r.get('latency_ms_p50_median'))} "
                        f"| {_f(r.get('latency_ms_p99_worst_second'))} | "
-                       f"{'FELL' if isinstance(fell, float) and fell < 0.45 else 'up'} "
+                       f"{'FELL' if isinstance(fell, float) and fell < FALL_HEIGHT else 'up'} "
                        f"({_f(fell)} m) | {r.get('loadavg_1min_start_end', ['n/a'])[0]} |")
     q = res.get("qp")
     if q and "error" in q:

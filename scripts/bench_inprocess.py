@@ -15,6 +15,7 @@ import time
 
 import numpy as np
 
+from scalf_tools.evaluation.criteria import FALL_HEIGHT
 from scalf_tools.inprocess import InProcessHarness
 
 
@@ -40,9 +41,9 @@ def main() -> int:
     z = min(lg.gt_position[2] for lg in logs)
     g = logs[-1].extra["gait"]
     print(f"{gait} command {vx:.2f} m/s: mean vx last 5 s {v.mean():.3f} m/s, lowest torso "
-          f"{z:.3f} m ({'FELL' if z < 0.45 else 'no fall'}), gait at end {int(g.gait)}, "
+          f"{z:.3f} m ({'FELL' if z < FALL_HEIGHT else 'no fall'}), gait at end {int(g.gait)}, "
           f"harness real-time factor {sim / wall:.2f}")
-    return 0 if z >= 0.45 else 1
+    return 0 if z >= FALL_HEIGHT else 1
 
 
 if __name__ == "__main__":

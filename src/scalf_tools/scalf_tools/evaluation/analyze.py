@@ -15,10 +15,10 @@ What is measured (docs/recording.md has the long form):
   reference present: /cmd_vel (held until the next message, zero before the first),
   /gait_state.cmd_vel (the FSM's clamped command), /leg_targets vx, vy, yaw_rate (planned).
 - attitude: roll, pitch [deg] and torso height z [m] statistics.
-- falls: intervals with z < 0.45 m or |roll| or |pitch| > 45 deg (z in the odom frame:
-  height above flat ground at z = 0).
-- flight_phases: intervals in which all four /foot_contacts normal forces (force.z) are
-  below `--flight-threshold` N; count and durations (a phase of n ticks lasts n * dt).
+- falls: intervals in which the torso has fallen (`scalf_tools.evaluation.criteria`: z below
+  FALL_HEIGHT or |roll| or |pitch| beyond FALL_ANGLE_DEG).
+- flight_phases: flight phases (`criteria`: all four /foot_contacts normal forces below
+  `--flight-threshold` N); count and durations (a phase of n ticks lasts n * dt).
 - estimator_error: /odom minus /ground_truth/odom at equal stamps: position, body-frame
   velocity (both twists are in base_link) and roll/pitch/yaw.
 - qp_solve_time: /force_distribution.solve_time of the ticks that ran the QP, status counts.

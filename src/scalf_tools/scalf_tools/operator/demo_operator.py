@@ -18,6 +18,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from scalf_description.ros_params import P, declare_all, run_node, spin_events
 from scalf_msgs.msg import GaitRequest, GaitState
+from scalf_tools.evaluation.criteria import FALL_HEIGHT
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 # (start time [s], gait or None, (vx, vy, wz) or None, label)
@@ -82,14 +83,14 @@ class DemoOperator(Node):
         if t >= END * scale and not self.done:
             self.done = True
             self._summary()
-            raise SystemExit(0 if self.min_z > 0.45 else 1)
+            raise SystemExit(0 if self.min_z > FALL_HEIGHT else 1)
 
     def _summary(self) -> None:
         print("\n[demo] segment            mean vx (body, m/s)   samples")
         for label, vs in self.seg.items():
             print(f"[demo] {label:<18} {sum(vs) / len(vs):8.3f}          {len(vs):6d}")
         print(f"[demo] lowest torso height {self.min_z:.3f} m "
-              f"({'no fall' if self.min_z > 0.45 else 'FELL'})", flush=True)
+              f"({'no fall' if self.min_z > FALL_HEIGHT else 'FELL'})", flush=True)
 
 
 def _spin(node: DemoOperator) -> None:
