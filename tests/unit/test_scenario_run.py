@@ -184,3 +184,13 @@ def test_no_checks_a_node_that_died_fails_the_run(
                for ln in lines)
     assert "RUN FAILED" in lines[-1] and "estimator (status 1)" in lines[-1]
     assert report["passed"] is False
+
+
+def test_help_prints_every_option(capsys: pytest.CaptureFixture[str]) -> None:
+    """`run_scenario.sh --help` exits 0 with the usage (a stray '%' in a help text made
+    argparse raise ValueError)."""
+    with pytest.raises(SystemExit) as exc:
+        scenario_run.main(["--help"])
+    assert exc.value.code == 0
+    out = " ".join(capsys.readouterr().out.split())
+    assert "--domain" in out and "pid % 50" in out

@@ -187,7 +187,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--out", required=True, help="output directory (its bag/ is replaced)")
     ap.add_argument("--video", action="store_true", help="also render DIR/video.mp4")
     ap.add_argument("--domain", type=int, help="ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID, "
-                    "else 50 + pid % 50)")
+                    "else 50 + pid %% 50)")
     ap.add_argument("--timeout", type=float, help="wall-time limit of the run [s] (default "
                     "60 + 15 x duration)")
     ap.add_argument("--no-plots", action="store_true", help="metrics and checks only")
