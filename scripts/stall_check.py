@@ -49,12 +49,27 @@ rclpy.spin(node)
 CHAIN = ("/joint_states", "/torso_state", "/gait_state", "/leg_targets", "/joint_commands")
 
 
-def _start_graph(harness, graph, input_wait: float) -> None:
-    """The lockstep trot graph of the tests, the VMC last."""
+def _start_graph(harness, graph, input_wait: float, node) -> None:
+    """The lockstep trot graph of the tests, the VMC last, once `node` (a probe's node on
+    the graph's domain) sees the estimator, FSM and planner in the graph, as
+    test_cpu_hog_gives_the_same_lockstep_trajectory waits."""
     graph.start("scalf_sim", "sim", params={"command_timeout": 2.0})
     graph.start("scalf_estimator", "estimator")
     graph.start("scalf_gait_fsm", "gait_fsm", params={"initial_request": "trot"})
     graph.start("scalf_planner", "planner")
+
+    def names(topic: str, subs: bool) -> set[str]:
+        infos = (node.get_subscriptions_info_by_topic(topic) if subs
+                 else node.get_publishers_info_by_topic(topic))
+        return {i.node_name for i in infos}
+
+    harness.wait_for(lambda: {"estimator", "gait_fsm"} <= names("/foot_contacts", True)
+                     and {"gait_fsm", "planner"} <= names("/torso_state", True)
+                     and "planner" in names("/gait_state", True)
+                     and "gait_fsm" in names("/gait_state", False)
+                     and "planner" in names("/leg_targets", False)
+                     and "estimator" in names("/torso_state", False), 90.0,
+                     "the estimator, FSM and planner in the graph")
     graph.start("scalf_vmc", "vmc", params={"input_wait": input_wait})
 
 
@@ -72,7 +87,9 @@ def run_once(args, harness) -> dict:
     if args.background:
         background = harness.Graph(domain_id=harness.next_domain_id(),
                                    log_dir=args.logs / "background")
-        _start_graph(harness, background, args.input_wait)
+        bg_probe = harness.Probe(background.domain_id, name="stall_check_bg")
+        _start_graph(harness, background, args.input_wait, bg_probe.node)
+        bg_probe.close()
     probe = harness.Probe(graph.domain_id)
     qos = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
     clock: list[tuple[float, float]] = []
@@ -98,7 +115,7 @@ def run_once(args, harness) -> dict:
     sampler = None
     udp0 = udp_counters()
     try:
-        _start_graph(harness, graph, args.input_wait)
+        _start_graph(harness, graph, args.input_wait, probe.node)
         harness.wait_for(lambda: clock and clock[-1][1] > 0.0, 90.0, "the first step")
         pids = {c.name: c.proc.pid for c in graph.children}
         pids["probe (this process)"] = os.getpid()
@@ -153,12 +170,14 @@ def run_once(args, harness) -> dict:
                                      for n, (c, w) in usage.items()},
                      "last_hops": late[-6:]})
     waits = sum(c.log().count("waited input_wait") for c in graph.children)
+    warnings = [f"{c.name}: {line}" for c in graph.children for line in c.log().splitlines()
+                if "[WARN]" in line or "[ERROR]" in line]
     dds = (f"LOCALHOST (shared memory), profile {args.profile or 'none'}" if args.shm
            else "SYSTEM_DEFAULT, scripts/fastdds_localhost.xml (UDP)")
     return {"dds": dds, "wall_s": args.seconds, "sim_s": round(a[-1][1] - a[0][1], 3),
             "ticks": len(a), "max_gap_s": round(max((a[i][0] - a[i - 1][0]
                                                     for i in range(1, len(a))), default=0), 3),
-            "gaps": gaps, "vmc_input_waits": waits, "events": events,
+            "gaps": gaps, "vmc_input_waits": waits, "warnings": warnings, "events": events,
             "udp_rcvbuf_errors": udp1["RcvbufErrors"] - udp0["RcvbufErrors"],
             "udp_drops_by_process": {n: d for n, d in drops.items() if d}}
 
@@ -191,15 +210,19 @@ def main() -> None:
         harness.localhost_dds_env = with_shm
         os.environ.pop("FASTRTPS_DEFAULT_PROFILES_FILE", None)
         os.environ.update(with_shm(os.environ))
-    stalled = 0
+    stalled = waited = 0
     worst = 0.0
     for k in range(args.repeat):
         out = run_once(args, harness)
         stalled += bool(out["gaps"])
+        waited += bool(out["vmc_input_waits"])
         worst = max(worst, out["max_gap_s"])
         print(json.dumps({"run": k + 1, **out}), flush=True)
     if args.repeat > 1:
+        # A VMC input wait that ran out is a stall of at least input_wait, also where the
+        # probe's /clock reader was matched too late to see it (the first ticks).
         print(json.dumps({"summary": {"runs": args.repeat, "runs_with_gap": stalled,
+                                      "runs_with_vmc_input_wait": waited,
                                       "gap_threshold_s": args.gap, "max_gap_s": worst}}))
 
 
