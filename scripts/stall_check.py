@@ -57,19 +57,8 @@ def _start_graph(harness, graph, input_wait: float, node) -> None:
     graph.start("scalf_estimator", "estimator")
     graph.start("scalf_gait_fsm", "gait_fsm", params={"initial_request": "trot"})
     graph.start("scalf_planner", "planner")
-
-    def names(topic: str, subs: bool) -> set[str]:
-        infos = (node.get_subscriptions_info_by_topic(topic) if subs
-                 else node.get_publishers_info_by_topic(topic))
-        return {i.node_name for i in infos}
-
-    harness.wait_for(lambda: {"estimator", "gait_fsm"} <= names("/foot_contacts", True)
-                     and {"gait_fsm", "planner"} <= names("/torso_state", True)
-                     and "planner" in names("/gait_state", True)
-                     and "gait_fsm" in names("/gait_state", False)
-                     and "planner" in names("/leg_targets", False)
-                     and "estimator" in names("/torso_state", False), 90.0,
-                     "the estimator, FSM and planner in the graph")
+    from graph_helpers import wait_for_gait_nodes
+    wait_for_gait_nodes(node, 90.0)
     graph.start("scalf_vmc", "vmc", params={"input_wait": input_wait})
 
 

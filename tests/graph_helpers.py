@@ -21,6 +21,23 @@ def ns_of(msg) -> int:
     return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
 
 
+def wait_for_gait_nodes(node, timeout: float = 60.0) -> None:
+    """Wait until `node` (a probe's) sees the estimator, FSM and planner subscribed and
+    publishing on their contract topics: the VMC can then be started last."""
+    def names(topic: str, subs: bool) -> set[str]:
+        infos = (node.get_subscriptions_info_by_topic(topic) if subs
+                 else node.get_publishers_info_by_topic(topic))
+        return {i.node_name for i in infos}
+
+    wait_for(lambda: {"estimator", "gait_fsm"} <= names("/foot_contacts", True)
+             and {"gait_fsm", "planner"} <= names("/torso_state", True)
+             and "planner" in names("/gait_state", True)
+             and "gait_fsm" in names("/gait_state", False)
+             and "planner" in names("/leg_targets", False)
+             and "estimator" in names("/torso_state", False), timeout,
+             "the estimator, FSM and planner in the graph")
+
+
 def start_full_graph(graph, sim_params: dict | None = None) -> None:
     """Start every node of the graph with `ros2 run` (lockstep)."""
     params = {"command_timeout": 2.0}

@@ -20,7 +20,7 @@ import pytest
 from geometry_msgs.msg import Twist, WrenchStamped
 from sensor_msgs.msg import Imu
 
-from graph_helpers import NODES, QOS, Operator, ns_of
+from graph_helpers import NODES, QOS, Operator, ns_of, wait_for_gait_nodes
 from harness import ROOT, wait_for
 from scalf_msgs.msg import (
     FootContacts, ForceDistribution, GaitRequest, GaitState, LegTargets, TorsoState)
@@ -545,20 +545,7 @@ def _lockstep_trot(graph, probe, t_end: float) -> tuple[np.ndarray, float]:
     graph.start("scalf_estimator", "estimator")
     graph.start("scalf_gait_fsm", "gait_fsm", params={"initial_request": "trot"})
     graph.start("scalf_planner", "planner")
-    node = probe.node
-
-    def nodes_of(topic: str, subs: bool) -> set[str]:
-        infos = (node.get_subscriptions_info_by_topic(topic) if subs
-                 else node.get_publishers_info_by_topic(topic))
-        return {i.node_name for i in infos}
-
-    wait_for(lambda: {"estimator", "gait_fsm"} <= nodes_of("/foot_contacts", True)
-             and {"gait_fsm", "planner"} <= nodes_of("/torso_state", True)
-             and "planner" in nodes_of("/gait_state", True)
-             and "gait_fsm" in nodes_of("/gait_state", False)
-             and "planner" in nodes_of("/leg_targets", False)
-             and "estimator" in nodes_of("/torso_state", False), 60.0,
-             "the estimator, FSM and planner in the graph")
+    wait_for_gait_nodes(probe.node)
     # Lockstep is deterministic while no gait input lags more than the VMC's input_wait
     # (wall); past it the VMC goes on with the newest inputs and warns. With the hog, the
     # default 0.4 s was exceeded in CI while Fast DDS used shared memory, which stalled a
