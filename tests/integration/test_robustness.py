@@ -231,6 +231,7 @@ def test_vmc_sigkill_damps_records_and_restarts_to_a_stand(graph, probe, tmp_pat
     assert m, "the sim says why"
     noticed = float(m.group(1)) - wall_kill
     print(f"VMC killed at {t_kill:.2f} s sim; the sim damped after {noticed:.2f} s wall")
+    assert noticed > 0.0, "the sim's first damping came after the kill"
     assert noticed < 0.5 + 1.0, "damping within command_timeout = 0.5 s (wall), + slack"
     t_damp = op.clock()
     op.wait_until(t_damp + 1.0, 30.0)  # still publishing, stepping in real time
