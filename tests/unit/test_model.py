@@ -164,6 +164,22 @@ def test_rough_is_seeded_with_flat_spawn(params):
     assert max(heights) <= 0.05 + 1e-9 and max(heights) - min(heights) > 0.005
 
 
+def test_rough_patch_size_and_amplitude(params):
+    """The default patch reaches 120 m ahead (a 60 s trot at 2 m/s); length, width and
+    amplitude are parameters."""
+    m = mjcf.load_model("rough", params, seed=3)
+    ahead = [_ground_z(m, x, y) for x in np.linspace(110.0, 124.0, 15) for y in (-2.0, 2.0)]
+    assert max(ahead) > 0.005 and max(ahead) <= 0.04 + 1e-9
+    assert _ground_z(m, 126.0, 0.0) == pytest.approx(0.0, abs=1e-9)   # past the patch
+    small = mjcf.load_model("rough", params, seed=3, amplitude=0.02, length=20.0, width=2.0)
+    near = [_ground_z(small, x, y) for x in np.linspace(3.0, 14.0, 12) for y in (-0.8, 0.8)]
+    assert max(near) <= 0.02 + 1e-9 and max(near) - min(near) > 0.002
+    assert _ground_z(small, 16.0, 0.0) == pytest.approx(0.0, abs=1e-9)
+    assert _ground_z(small, 5.0, 1.5) == pytest.approx(0.0, abs=1e-9)
+    with pytest.raises(ValueError, match="spawn"):
+        mjcf.build_world("rough", params, x_start=1.0)
+
+
 def test_block_world(params):
     m = mjcf.load_model("block", params, block_height=0.1, block_x=1.5, block_y=-0.3)
     assert _ground_z(m, 1.5, -0.3) == pytest.approx(0.1, abs=1e-9)

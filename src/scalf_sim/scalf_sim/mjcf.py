@@ -231,20 +231,27 @@ def _slope(p: RobotParams, slope_deg: float = 30.0, friction: float | None = Non
     return {"bodies": geoms}
 
 
-def _rough(p: RobotParams, amplitude: float = 0.04, seed: int = 0, half_length: float = 6.0,
-           half_width: float = 3.0, cell: float = 0.1, flat_radius: float = 1.2,
-           friction: float | None = None) -> dict:
-    """Seeded random heightfield (heights 0..amplitude, smoothed), flat spawn patch of
-    flat_radius around the origin, on a flat floor."""
+def _rough(p: RobotParams, amplitude: float = 0.04, seed: int = 0, length: float = 130.0,
+           width: float = 6.0, x_start: float = -5.0, cell: float = 0.1,
+           flat_radius: float = 1.2, friction: float | None = None) -> dict:
+    """Seeded random heightfield (heights 0..amplitude, smoothed over 3 x 3 cells) on a flat
+    floor, from x_start to x_start + length along x and width across, with a flat spawn
+    patch of flat_radius around the origin. The default patch holds a 60 s trot at the trot's
+    2 m/s top speed (120 m)."""
     mu = p.friction if friction is None else float(friction)
-    if amplitude <= 0.0 or cell <= 0.0 or half_length <= 0.0 or half_width <= 0.0:
-        raise ValueError("rough: amplitude, cell, half_length, half_width must be > 0")
-    ncol = int(round(2 * half_length / cell)) + 1   # along x
-    nrow = int(round(2 * half_width / cell)) + 1    # along y
+    if amplitude <= 0.0 or cell <= 0.0 or length <= 0.0 or width <= 0.0:
+        raise ValueError("rough: amplitude, cell, length, width must be > 0")
+    if not x_start < 0.0 < x_start + length:
+        raise ValueError("rough: the patch must contain the spawn point x = 0 "
+                         f"(x_start {x_start} m, length {length} m)")
+    half_length, half_width = length / 2.0, width / 2.0
+    x_centre = x_start + half_length
+    ncol = int(round(length / cell)) + 1   # along x
+    nrow = int(round(width / cell)) + 1    # along y
     rng = np.random.default_rng(int(seed))
     h = rng.uniform(0.0, 1.0, size=(nrow + 2, ncol + 2))
     h = sum(h[i:i + nrow, j:j + ncol] for i in range(3) for j in range(3)) / 9.0
-    x = np.linspace(-half_length, half_length, ncol)
+    x = np.linspace(x_start, x_start + length, ncol)
     y = np.linspace(-half_width, half_width, nrow)
     r = np.hypot(*np.meshgrid(x, y))
     h = h * np.clip((r - flat_radius) / 0.3, 0.0, 1.0)
@@ -253,8 +260,10 @@ def _rough(p: RobotParams, amplitude: float = 0.04, seed: int = 0, half_length: 
     elev = " ".join(_f(round(v, 6)) for v in h[::-1].ravel())
     asset = (f'    <hfield name="rough" nrow="{nrow}" ncol="{ncol}" '
              f'size="{_f(half_length, half_width, amplitude, 0.1)}" elevation="{elev}"/>\n')
-    geoms = [_floor(mu),
-             _world_geom("rough", mu, 'type="hfield" hfield="rough" material="terrain"')]
+    # The floor plane reaches past the patch (its size bounds rays and rendering).
+    geoms = [_floor(mu, max(50.0, abs(x_start) + length + 10.0)),
+             _world_geom("rough", mu, f'type="hfield" hfield="rough" pos="{_f(x_centre, 0, 0)}" '
+                         'material="terrain"')]
     return {"assets": asset, "bodies": geoms}
 
 

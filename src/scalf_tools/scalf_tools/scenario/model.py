@@ -12,7 +12,9 @@ WORLD_PARAMS: dict[str, dict[str, str]] = {
     "flat": {},
     "block": {},
     "slope": {"slope_deg": "slope_deg", "friction": "friction"},
-    "rough": {"friction": "friction", "rough_seed": "rough_seed"},
+    "rough": {"friction": "friction", "rough_seed": "rough_seed",
+              "rough_amplitude": "rough_amplitude", "rough_length": "rough_length",
+              "rough_width": "rough_width"},
     "pendulum": {"pendulum_mass": "pendulum_mass", "pendulum_height": "pendulum_height",
                  "pendulum_x": "pendulum_x"},
 }
