@@ -2,7 +2,7 @@
 `scripts/run_scenario.sh` exit status and report.json checks as the assertions.
 
 The scenario files are the real ones in scenarios/ (short enough to run whole: 11-23 s of
-sim time each); the long ones (the 130 s "8", the slope) run via scripts/results.sh.
+sim time each; the rough-ground ones are not in the paper); the long ones (the 130 s "8", the slope) run via scripts/results.sh.
 """
 
 from __future__ import annotations
@@ -48,6 +48,8 @@ def _assert_passed(rc: int, report: dict, names: set[str]) -> dict:
                      "min_mean_vx", "no_fall"}),
     ("top_speed_trot", {"min_mean_vx", "no_fall"}),
     ("top_speed_flying_trot", {"min_mean_vx", "min_flight_phases", "no_fall"}),
+    ("rough_trot", {"min_mean_vx", "gait_at", "max_abs_roll_deg", "no_fall"}),
+    ("rough_flying_trot", {"min_mean_vx", "gait_at", "min_flight_phases", "no_fall"}),
 ])
 def test_paper_scenario(name: str, checks: set[str], tmp_path: Path) -> None:
     rc, report, _ = _run(ROOT / "scenarios" / f"{name}.yaml", tmp_path / name)
