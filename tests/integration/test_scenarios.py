@@ -2,7 +2,8 @@
 `scripts/run_scenario.sh` exit status and report.json checks as the assertions.
 
 The scenario files are the real ones in scenarios/ (short enough to run whole: 11-23 s of
-sim time each; the rough-ground ones are not in the paper); the long ones (the 130 s "8", the slope) run via scripts/results.sh.
+sim time each; the rough-ground ones are not in the paper); the long ones (the 130 s "8",
+the slope) run via scripts/results.sh.
 """
 
 from __future__ import annotations
