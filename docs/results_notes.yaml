@@ -23,7 +23,13 @@ pendulum_impact: >
   scenario strikes it at 2.5 m/s. The tilt differs by a few hundredths of a degree between
   runs (the gait requests land within a few ticks of their time), the recovery time did not.
 slope_30deg: >
-  30 deg up and down passes at a 0.3 m/s command, to x = 11.56 m. Until session 3 it passed
+  Session 5: it FAILS now. With the lockstep topics transient local (issue 24, every node
+  sees every tick from its match on) the robot falls on the down ramp at 33.5 s and rolls
+  over, x = 10.14 m; a second run 10.16 m (scenario runs are not bit-for-bit: the runner's
+  commands arrive by wall time). The same head with the old volatile QoS passed at 11.53 m,
+  and e724070 at 12.78 m. So the slope's result hung on start-up timing, and the margin
+  below is thinner than a pass made it look; the friction pyramid is issue 17's work.
+  Before session 5: 30 deg up and down passed at a 0.3 m/s command, to x = 11.56 m. Until session 3 it passed
   here only narrowly: the in-process harness fell on the down ramp at 0.25, 0.3 and 0.35 m/s
   (measured again in session 3: fell at 32.3 s, x = 9.7 m, at 0.3 m/s). The QP's friction
   pyramid was about world z. On the 30 deg descent it asked the rear stance foot for a
