@@ -27,8 +27,11 @@ slope_30deg: >
   sees every tick from its match on) the robot falls on the down ramp at 33.5 s and rolls
   over, x = 10.14 m; a second run 10.16 m (scenario runs are not bit-for-bit: the runner's
   commands arrive by wall time). The same head with the old volatile QoS passed at 11.53 m,
-  and e724070 at 12.78 m. So the slope's result hung on start-up timing, and the margin
-  below is thinner than a pass made it look; the friction pyramid is issue 17's work.
+  and e724070 at 12.78 m. The in-process harness (the same cores, no DDS) passes at
+  11.55 m. So over this 40 s run the ROS graph with transient local no longer does what the
+  harness does (its QP fell back 87 times against 2), and that is not explained yet; the
+  ROS-vs-harness identity test covers only 3 s of flat trot. Find it before trusting this
+  row either way.
   Before session 5: 30 deg up and down passed at a 0.3 m/s command, to x = 11.56 m. Until session 3 it passed
   here only narrowly: the in-process harness fell on the down ramp at 0.25, 0.3 and 0.35 m/s
   (measured again in session 3: fell at 32.3 s, x = 9.7 m, at 0.3 m/s). The QP's friction
