@@ -35,14 +35,14 @@ from rclpy.signals import SignalHandlerOptions
 from scalf_description.params import RobotParams, default_robot_yaml, load_robot_params
 
 
-# The lockstep chain's contract topics (/joint_states, /imu, /foot_contacts, /torso_state,
-# /gait_state, /leg_targets, /joint_commands), writers and readers alike: reliable, keep-last
-# 100 and transient local. Every consumer waits for a tick's sample by stamp. A match has two
-# sides, discovered separately, and under load the writer's side can lag: a volatile writer
-# sends a reader nothing it published before it matched that reader, and after the first
-# command nothing is re-sent, so a node that missed the first ready tick's sample stalled
-# lockstep until the VMC's input_wait ran out (docs/robustness.md, "Late matches"). Transient
-# local hands the reader the writer's last 100 samples when the match completes.
+# The gait inputs that lockstep consumers wait for by stamp and that nothing re-sends
+# (/gait_state, /leg_targets), writer and readers: reliable, keep-last 100, transient local.
+# A match has two sides, discovered separately, and under load the writer's side can lag: a
+# volatile writer sends a reader nothing it published before it matched that reader, so the
+# VMC waited for the FSM's first /gait_state until input_wait ran out (docs/robustness.md,
+# "Late matches"). Transient local hands the reader the writer's last 100 samples on match.
+# The sensor hops stay volatile: the sim re-sends the tick it waits at, and with them
+# transient local the ROS graph no longer matched the in-process harness on the slope.
 LOCKSTEP_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
 

@@ -87,12 +87,12 @@ class EstimatorNode(Node):
         self.ts = TorsoState()
         self.ts.header.frame_id = self.p["odom_frame"]
         self.pub_odom = self.create_publisher(Odometry, "/odom", RELIABLE)
-        self.pub_ts = self.create_publisher(TorsoState, "/torso_state", LOCKSTEP_QOS)
+        self.pub_ts = self.create_publisher(TorsoState, "/torso_state", RELIABLE)
         self.create_subscription(JointState, "/joint_states",
-                                 lambda m: self._on(self.js, m), LOCKSTEP_QOS)
-        self.create_subscription(Imu, "/imu", lambda m: self._on(self.imu, m), LOCKSTEP_QOS)
+                                 lambda m: self._on(self.js, m), RELIABLE)
+        self.create_subscription(Imu, "/imu", lambda m: self._on(self.imu, m), RELIABLE)
         self.create_subscription(FootContacts, "/foot_contacts",
-                                 lambda m: self._on(self.fc, m), LOCKSTEP_QOS)
+                                 lambda m: self._on(self.fc, m), RELIABLE)
         if self.p["use_gait_state"]:
             self.create_subscription(GaitState, "/gait_state", self._on_gait,
                                      LOCKSTEP_QOS)

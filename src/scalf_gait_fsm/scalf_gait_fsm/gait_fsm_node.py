@@ -95,9 +95,9 @@ class GaitFsmNode(Node):
         self.pub = self.create_publisher(GaitState, "/gait_state", LOCKSTEP_QOS)
         self.create_subscription(GaitRequest, "/gait_request", self._on_request, RELIABLE)
         self.create_subscription(Twist, "/cmd_vel", self._on_cmd, RELIABLE)
-        self.create_subscription(TorsoState, "/torso_state", self._on_torso, LOCKSTEP_QOS)
+        self.create_subscription(TorsoState, "/torso_state", self._on_torso, RELIABLE)
         self.create_subscription(FootContacts, "/foot_contacts",
-                                 lambda m: self._on(self.fc, m), LOCKSTEP_QOS)
+                                 lambda m: self._on(self.fc, m), RELIABLE)
         self.warned: set[str] = set()
 
     def _warn_once(self, key: str, text: str) -> None:

@@ -81,9 +81,9 @@ class PlannerNode(Node):
         self.create_subscription(GaitState, "/gait_state", lambda m: self._on(self.gait, m),
                                  LOCKSTEP_QOS)
         self.create_subscription(TorsoState, "/torso_state", lambda m: self._on(self.odom, m),
-                                 LOCKSTEP_QOS)
+                                 RELIABLE)
         self.create_subscription(JointState, "/joint_states", lambda m: self._on(self.js, m),
-                                 LOCKSTEP_QOS)
+                                 RELIABLE)
 
     def _on(self, buf: dict, msg) -> None:
         ns = stamp_to_ns(msg.header.stamp)

@@ -47,7 +47,7 @@ from std_srvs.srv import Trigger
 
 from scalf_description.params import JOINT_NAMES, joint_order
 from scalf_description.ros_params import (
-    LOCKSTEP_QOS, ConfigError, P, declare_all, load_robot, ns_to_stamp, robot_params_param,
+    ConfigError, P, declare_all, load_robot, ns_to_stamp, robot_params_param,
     run_node, spin_events, stamp_to_ns)
 from scalf_msgs.msg import FootContacts
 from scalf_sim.realtime_stats import DeadlineMonitor, DeadlineSnapshot, snapshot_to_pairs
@@ -116,8 +116,8 @@ PARAMS = [
 ]
 
 # Depth 100: a slow reader (a test probe, the recorder) keeps up to 0.2 s of backlog without
-# losing samples; lockstep itself has only one tick in flight. The lockstep chain's topics
-# are also transient local (ros_params.LOCKSTEP_QOS).
+# losing samples; lockstep itself has only one tick in flight. The gait inputs are also
+# transient local (ros_params.LOCKSTEP_QOS).
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 
 
@@ -189,13 +189,13 @@ class SimNode(Node):
                           or self.p["fault_contact_foot"] >= 0)
 
         self.pub_clock = self.create_publisher(Clock, "/clock", RELIABLE)
-        self.pub_js = self.create_publisher(JointState, "/joint_states", LOCKSTEP_QOS)
-        self.pub_imu = self.create_publisher(Imu, "/imu", LOCKSTEP_QOS)
-        self.pub_fc = self.create_publisher(FootContacts, "/foot_contacts", LOCKSTEP_QOS)
+        self.pub_js = self.create_publisher(JointState, "/joint_states", RELIABLE)
+        self.pub_imu = self.create_publisher(Imu, "/imu", RELIABLE)
+        self.pub_fc = self.create_publisher(FootContacts, "/foot_contacts", RELIABLE)
         self.pub_gt = self.create_publisher(Odometry, "/ground_truth/odom", RELIABLE)
         self.pub_range = self.create_publisher(Range, "/terrain_range", RELIABLE)
         self.create_subscription(JointState, "/joint_commands", self._on_command,
-                                 LOCKSTEP_QOS)
+                                 RELIABLE)
         self.create_subscription(WrenchStamped, "/disturbance", self._on_disturbance, RELIABLE)
         self.create_service(Trigger, "/sim/release_pendulum", self._on_release)
         self._alloc_msgs()

@@ -140,14 +140,14 @@ class VmcNode(Node):
         self.wrench.header.frame_id = self.p["base_frame"]
         self.fd = ForceDistribution()
         self.fd.header.frame_id = self.p["base_frame"]
-        self.pub_cmd = self.create_publisher(JointState, "/joint_commands", LOCKSTEP_QOS)
+        self.pub_cmd = self.create_publisher(JointState, "/joint_commands", RELIABLE)
         self.pub_wrench = self.create_publisher(WrenchStamped, "/torso_wrench", RELIABLE)
         self.pub_fd = self.create_publisher(ForceDistribution, "/force_distribution", RELIABLE)
         self.subs = {
             "/joint_states": self.create_subscription(
-                JointState, "/joint_states", lambda m: self._on(self.js, m), LOCKSTEP_QOS),
+                JointState, "/joint_states", lambda m: self._on(self.js, m), RELIABLE),
             "/torso_state": self.create_subscription(TorsoState, "/torso_state",
-                                                     self._on_torso, LOCKSTEP_QOS),
+                                                     self._on_torso, RELIABLE),
             "/gait_state": self.create_subscription(GaitState, "/gait_state", self._on_gait,
                                                     LOCKSTEP_QOS),
             "/leg_targets": self.create_subscription(LegTargetsMsg, "/leg_targets",
