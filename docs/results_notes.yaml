@@ -23,15 +23,11 @@ pendulum_impact: >
   scenario strikes it at 2.5 m/s. The tilt differs by a few hundredths of a degree between
   runs (the gait requests land within a few ticks of their time), the recovery time did not.
 slope_30deg: >
-  Session 5: it FAILS now. With the lockstep topics transient local (issue 24, every node
-  sees every tick from its match on) the robot falls on the down ramp at 33.5 s and rolls
-  over, x = 10.14 m; a second run 10.16 m (scenario runs are not bit-for-bit: the runner's
-  commands arrive by wall time). The same head with the old volatile QoS passed at 11.53 m,
-  and e724070 at 12.78 m. The in-process harness (the same cores, no DDS) passes at
-  11.55 m. So over this 40 s run the ROS graph with transient local no longer does what the
-  harness does (its QP fell back 87 times against 2), and that is not explained yet; the
-  ROS-vs-harness identity test covers only 3 s of flat trot. Find it before trusting this
-  row either way.
+  Session 5: passes at 11.545 m with /gait_state and /leg_targets transient local (the
+  in-process harness: 11.548 m). With every lockstep topic transient local (0ccb909 to
+  9ec582d) the robot fell on the down ramp at 33.5 s (10.14 m, 87 QP fallbacks); why the
+  sensor hops changed the run is not explained yet (docs/robustness.md, "Late matches").
+  The other six rows of this table come from a run of that all-topics version.
   Before session 5: 30 deg up and down passed at a 0.3 m/s command, to x = 11.56 m. Until session 3 it passed
   here only narrowly: the in-process harness fell on the down ramp at 0.25, 0.3 and 0.35 m/s
   (measured again in session 3: fell at 32.3 s, x = 9.7 m, at 0.3 m/s). The QP's friction
