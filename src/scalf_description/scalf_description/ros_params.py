@@ -35,14 +35,17 @@ from rclpy.signals import SignalHandlerOptions
 from scalf_description.params import RobotParams, default_robot_yaml, load_robot_params
 
 
-# The gait inputs that lockstep consumers wait for by stamp and that nothing re-sends
-# (/gait_state, /leg_targets), writer and readers: reliable, keep-last 100, transient local.
-# A match has two sides, discovered separately, and under load the writer's side can lag: a
-# volatile writer sends a reader nothing it published before it matched that reader, so the
-# VMC waited for the FSM's first /gait_state until input_wait ran out (docs/robustness.md,
-# "Late matches"). Transient local hands the reader the writer's last 100 samples on match.
-# The sensor hops stay volatile: the sim re-sends the tick it waits at, and with them
-# transient local the ROS graph no longer matched the in-process harness on the slope.
+# Every hop that a node reads by stamp and that nothing re-sends after the first command,
+# writer and readers: reliable, keep-last 100, transient local. /gait_state and /leg_targets
+# (the VMC and the planner), and /torso_state, /joint_states and /foot_contacts as read by
+# the FSM and the planner. A match has two sides, discovered separately, and under load the
+# writer's side can lag: a volatile writer sends a reader nothing it published before it
+# matched that reader, so the VMC waited for the FSM's first /gait_state until input_wait
+# ran out (docs/robustness.md, "Late matches"). Transient local hands the reader the
+# writer's last 100 samples on match. The estimator's and the VMC's readers of the sensor
+# hops stay volatile: the VMC's first command waits for its own matches, and with those
+# readers transient local the ROS graph no longer matched the in-process harness on the
+# slope.
 LOCKSTEP_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
 

@@ -87,7 +87,7 @@ class EstimatorNode(Node):
         self.ts = TorsoState()
         self.ts.header.frame_id = self.p["odom_frame"]
         self.pub_odom = self.create_publisher(Odometry, "/odom", RELIABLE)
-        self.pub_ts = self.create_publisher(TorsoState, "/torso_state", RELIABLE)
+        self.pub_ts = self.create_publisher(TorsoState, "/torso_state", LOCKSTEP_QOS)
         self.create_subscription(JointState, "/joint_states",
                                  lambda m: self._on(self.js, m), RELIABLE)
         self.create_subscription(Imu, "/imu", lambda m: self._on(self.imu, m), RELIABLE)

@@ -123,9 +123,9 @@ class GaitFsmNode(Node):
         self.pub = self.create_publisher(GaitState, "/gait_state", LOCKSTEP_QOS)
         self.create_subscription(GaitRequest, "/gait_request", self._on_request, RELIABLE)
         self.create_subscription(Twist, "/cmd_vel", self._on_cmd, RELIABLE)
-        self.create_subscription(TorsoState, "/torso_state", self._on_torso, RELIABLE)
+        self.create_subscription(TorsoState, "/torso_state", self._on_torso, LOCKSTEP_QOS)
         self.create_subscription(FootContacts, "/foot_contacts",
-                                 lambda m: self._on(self.fc, m), RELIABLE)
+                                 lambda m: self._on(self.fc, m), LOCKSTEP_QOS)
         self.create_subscription(Range, "/terrain_range", self._on_range, RELIABLE)
         self.warned: set[str] = set()
 

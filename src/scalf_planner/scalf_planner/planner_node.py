@@ -11,7 +11,6 @@ from types import SimpleNamespace
 
 import numpy as np
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 from scalf_description.kinematics import LegKinematics
@@ -23,7 +22,6 @@ from scalf_gait_fsm.gait_fsm_node import odom_state
 from scalf_msgs.msg import GaitState, LegTargets, TorsoState
 from scalf_planner.planner_core import PlannerConfig, PlannerCore
 
-RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)  # see sim_node.py
 
 
 def gait_state_view(msg: GaitState, t: float) -> SimpleNamespace:
@@ -81,9 +79,9 @@ class PlannerNode(Node):
         self.create_subscription(GaitState, "/gait_state", lambda m: self._on(self.gait, m),
                                  LOCKSTEP_QOS)
         self.create_subscription(TorsoState, "/torso_state", lambda m: self._on(self.odom, m),
-                                 RELIABLE)
+                                 LOCKSTEP_QOS)
         self.create_subscription(JointState, "/joint_states", lambda m: self._on(self.js, m),
-                                 RELIABLE)
+                                 LOCKSTEP_QOS)
 
     def _on(self, buf: dict, msg) -> None:
         ns = stamp_to_ns(msg.header.stamp)

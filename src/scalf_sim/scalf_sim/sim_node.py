@@ -49,7 +49,7 @@ from std_srvs.srv import Trigger
 
 from scalf_description.params import JOINT_NAMES, joint_order
 from scalf_description.ros_params import (
-    ConfigError, P, declare_all, load_robot, ns_to_stamp, robot_params_param,
+    LOCKSTEP_QOS, ConfigError, P, declare_all, load_robot, ns_to_stamp, robot_params_param,
     run_node, spin_events, stamp_to_ns)
 from scalf_msgs.msg import FootContacts
 from scalf_sim.realtime_stats import DeadlineMonitor, DeadlineSnapshot, snapshot_to_pairs
@@ -122,8 +122,9 @@ PARAMS = [
 ]
 
 # Depth 100: a slow reader (a test probe, the recorder) keeps up to 0.2 s of backlog without
-# losing samples; lockstep itself has only one tick in flight. The gait inputs are also
-# transient local (ros_params.LOCKSTEP_QOS).
+# losing samples; lockstep itself has only one tick in flight. /joint_states and
+# /foot_contacts are also transient local (ros_params.LOCKSTEP_QOS): the planner and the FSM
+# read them by stamp.
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 
 
@@ -202,9 +203,9 @@ class SimNode(Node):
                           or self.p["fault_contact_foot"] >= 0)
 
         self.pub_clock = self.create_publisher(Clock, "/clock", RELIABLE)
-        self.pub_js = self.create_publisher(JointState, "/joint_states", RELIABLE)
+        self.pub_js = self.create_publisher(JointState, "/joint_states", LOCKSTEP_QOS)
         self.pub_imu = self.create_publisher(Imu, "/imu", RELIABLE)
-        self.pub_fc = self.create_publisher(FootContacts, "/foot_contacts", RELIABLE)
+        self.pub_fc = self.create_publisher(FootContacts, "/foot_contacts", LOCKSTEP_QOS)
         self.pub_gt = self.create_publisher(Odometry, "/ground_truth/odom", RELIABLE)
         # the true contact forces, for evaluation (flight phases), when the sensor is not
         self.pub_fc_gt = (None if self.core.profile.is_ideal else self.create_publisher(
