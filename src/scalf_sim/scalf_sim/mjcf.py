@@ -27,6 +27,7 @@ from scalf_description.params import (
     RobotParams,
     load_robot_params,
 )
+from scalf_description.urdf import RANGE_PITCH_DEG, robot_tree
 
 ROBOT_FILE = "scalf3.xml"
 SCENE_FILE = "scene.xml"
@@ -35,7 +36,6 @@ ROOT_JOINT = "root"
 TORSO_BODY = "torso"
 PENDULUM_JOINT = "pendulum_hinge"
 PENDULUM_HOLD = "pendulum_hold"
-RANGE_PITCH_DEG = 30.0  # chosen: terrain rangefinder looks 30 deg below horizontal
 PHYSICS_DT = 0.001      # default timestep; SimCore overrides it from physics_dt
 
 # Collision filtering: robot geoms contype=2, conaffinity=1 never collide with each other
@@ -57,8 +57,10 @@ def _f(*vals: float) -> str:
 
 # ---------------------------------------------------------------------------- robot
 def build_robot_xml(params: RobotParams) -> str:
-    """The robot file scalf3.xml (include-able, menagerie style)."""
+    """The robot file scalf3.xml (include-able, menagerie style). Body offsets and sites
+    come from the kinematic tree of scalf_description.urdf (the URDF's)."""
     p = params
+    tree = robot_tree(p)
     mu = p.friction
     half = np.asarray(p.torso_size) / 2.0
     jt = {jn: j for j, jn in enumerate(JOINT_NAMES_PER_LEG)}
@@ -108,14 +110,15 @@ def build_robot_xml(params: RobotParams) -> str:
     add('      <camera name="track" mode="trackcom" pos="0 -4 1" xyaxes="1 0 0 0 0.25 1"/>')
     add(f'      <geom name="torso_visual" class="visual" type="box" size="{_f(*half)}"/>')
     add(f'      <geom name="torso_collision" class="collision" type="box" size="{_f(*half)}"/>')
-    add('      <site name="imu" pos="0 0 0"/>')
+    add(f'      <site name="imu" pos="{_f(*tree.joint("imu_joint").xyz)}"/>')
     a = math.radians(RANGE_PITCH_DEG)
-    add(f'      <site name="range" pos="{_f(half[0] + 0.005, 0.0, 0.0)}" '
+    add(f'      <site name="range" pos="{_f(*tree.joint("range_joint").xyz)}" '
         f'zaxis="{_f(round(math.cos(a), 12), 0.0, round(-math.sin(a), 12))}"/>')
     for i, leg in enumerate(LEG_NAMES):
         s = float(p.side_sign[i])
         k = 3 * i
-        hip = p.hip_positions[i]
+        hip, thigh, shank, foot = (tree.joint(f"{leg}_{j}").xyz for j in
+                                   ("hip_roll", "hip_pitch", "knee", "foot_joint"))
         c_hip, c_thigh, c_shank = (np.asarray(p.link_coms[n]) * (1.0, s, 1.0)
                                    for n in range(3))
         add(f'      <body name="{leg}_hip" pos="{_f(*hip)}">')
@@ -126,21 +129,21 @@ def build_robot_xml(params: RobotParams) -> str:
         add('        <geom class="visual" type="cylinder" size="0.06" '
             'fromto="-0.08 0 0 0.08 0 0"/>')
         add(f'        <geom class="visual" size="0.03" fromto="0 0 0 0 {_f(s * p.l0)} 0"/>')
-        add(f'        <body name="{leg}_thigh" pos="0 {_f(s * p.l0)} 0">')
+        add(f'        <body name="{leg}_thigh" pos="{_f(*thigh)}">')
         add(f'          <inertial pos="{_f(*c_thigh)}" mass="{_f(p.link_masses[1])}" '
             f'diaginertia="{_f(*p.link_inertias[1])}"/>')
         add(f'          <joint name="{leg}_hip_pitch" class="hip_pitch" '
             f'range="{_f(p.joint_lower[k + 1], p.joint_upper[k + 1])}"/>')
         add(f'          <geom class="visual" size="0.05" fromto="0 0 0 0 0 {_f(-p.l1)}"/>')
-        add(f'          <body name="{leg}_shank" pos="0 0 {_f(-p.l1)}">')
+        add(f'          <body name="{leg}_shank" pos="{_f(*shank)}">')
         add(f'            <inertial pos="{_f(*c_shank)}" mass="{_f(p.link_masses[2])}" '
             f'diaginertia="{_f(*p.link_inertias[2])}"/>')
         add(f'            <joint name="{leg}_knee" class="knee" '
             f'range="{_f(p.joint_lower[k + 2], p.joint_upper[k + 2])}"/>')
         add(f'            <geom class="visual" size="0.035" fromto="0 0 0 0 0 {_f(-p.l2)}" '
             'rgba="0.3 0.3 0.3 1"/>')
-        add(f'            <geom name="{leg}_foot" class="foot" pos="0 0 {_f(-p.l2)}"/>')
-        add(f'            <site name="{leg}_foot" pos="0 0 {_f(-p.l2)}"/>')
+        add(f'            <geom name="{leg}_foot" class="foot" pos="{_f(*foot)}"/>')
+        add(f'            <site name="{leg}_foot" pos="{_f(*foot)}"/>')
         add("          </body>")
         add("        </body>")
         add("      </body>")
