@@ -1,4 +1,6 @@
 """ament_python set-up of scalf_description."""
+from glob import glob
+
 from setuptools import find_packages, setup
 
 package_name = "scalf_description"
@@ -10,13 +12,18 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
-        ("share/" + package_name + "/config", ["config/robot.yaml"]),
+        ("share/" + package_name + "/config", glob("config/*.yaml")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
     maintainer="SCalf developers",
     maintainer_email="dev@scalf.invalid",
-    description="SCalf-III robot parameters, loader and leg kinematics.",
+    description="SCalf-III robot parameters, loader, leg kinematics, URDF and the state "
+                "publisher.",
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={
+        "console_scripts": [
+            f"state_publisher = {package_name}.state_publisher_node:main",
+        ],
+    },
 )
