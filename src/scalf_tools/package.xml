@@ -4,7 +4,7 @@
   <name>scalf_tools</name>
   <version>0.1.0</version>
   <description>Operator and developer tools of the SCalf stack: message self-test, recorder,
-    replay, bag analysis and teleop.</description>
+    replay, bag analysis, teleop and the Foxglove bridge.</description>
   <maintainer email="dev@scalf.invalid">SCalf developers</maintainer>
   <license>Apache-2.0</license>
 
@@ -29,7 +29,8 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <!-- rosbags, mcap (and lz4, a rosbags dependency) have no rosdep keys: pinned in
+  <!-- rosbags, mcap (and lz4, a rosbags dependency), foxglove-sdk and websockets (the
+       Foxglove bridge and its client) have no rosdep keys: pinned in
        scripts/requirements.txt and installed by scripts/setup.sh -->
 
   <export>

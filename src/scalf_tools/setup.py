@@ -12,13 +12,14 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
-        ("share/" + package_name + "/config", glob("config/*.yaml")),
+        ("share/" + package_name + "/config", glob("config/*.yaml") + glob("config/*.json")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
     maintainer="SCalf developers",
     maintainer_email="dev@scalf.invalid",
-    description="SCalf tools: message self-test, recorder, replay, analysis, teleop.",
+    description="SCalf tools: message self-test, recorder, replay, analysis, teleop, "
+                "Foxglove bridge.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
@@ -29,6 +30,7 @@ setup(
             "analyze = scalf_tools.evaluation.analyze:main",
             "teleop_keyboard = scalf_tools.operator.teleop_keyboard_node:main",
             "bench_realtime = scalf_tools.bench_realtime:main",
+            "foxglove_bridge = scalf_tools.foxglove.bridge_node:main",
         ],
     },
 )

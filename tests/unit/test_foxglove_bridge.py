@@ -11,8 +11,8 @@ import pytest
 from harness import ROOT
 from scalf_tools.bag.typesupport import TypeRegistry, share_dirs
 from scalf_tools.foxglove.bridge_core import (LATCHED, BridgeConfig, BridgeCore, BridgeError,
-                                              RateLimiter, rate_key, read_config_file,
-                                              read_stamp, stamp_offset)
+                                              RateLimiter, bridge_qos, rate_key,
+                                              read_config_file, read_stamp, stamp_offset)
 from scalf_tools.foxglove.ws_client import FoxgloveClient
 
 CONFIG = ROOT / "src" / "scalf_tools" / "config" / "foxglove_bridge.yaml"
@@ -106,6 +106,15 @@ def test_bad_config_is_one_clear_error(rates: dict, match: str) -> None:
         BridgeConfig("127.0.0.1", 8765, rates)
     with pytest.raises(BridgeError, match="port must be 0-65535"):
         BridgeConfig("127.0.0.1", 70000, {"/tf": 1.0})
+
+
+def test_subscription_qos() -> None:
+    """Latched topics: transient local when every publisher offers it; the rest volatile."""
+    tl, vol = ("reliable", "transient_local"), ("reliable", "volatile")
+    assert bridge_qos("/robot_description", [tl]) == tl
+    assert bridge_qos("/tf_static", [tl, vol]) == vol
+    assert bridge_qos("/joint_states", [tl]) == vol
+    assert bridge_qos("/tf", [("best_effort", "volatile"), vol]) == ("best_effort", "volatile")
 
 
 # ------------------------------------------------------------------------- rate limits

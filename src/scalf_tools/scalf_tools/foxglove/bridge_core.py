@@ -19,12 +19,13 @@ from __future__ import annotations
 import struct
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterable
 
 import foxglove
 import yaml
 from rosbags.typesys.base import Nodetype
 
+from scalf_tools.bag.recorder_core import subscription_qos
 from scalf_tools.bag.typesupport import TypeRegistry
 
 LATCHED = frozenset({"/robot_description", "/tf_static"})
@@ -121,6 +122,14 @@ class RateLimiter:
             self._due += self.period_ns  # on schedule: the mean rate is max_rate
         self._last = t_ns
         return True
+
+
+def bridge_qos(topic: str, offered: Iterable[tuple[str, str]]) -> tuple[str, str]:
+    """(reliability, durability) of the bridge's subscription: the publishers' reliability;
+    transient local only for a latched topic whose publishers all offer it (the latched
+    sample), volatile otherwise (a live view needs no history)."""
+    rel, dur = subscription_qos(offered)
+    return rel, dur if topic in LATCHED else "volatile"
 
 
 def stamp_offset(registry: TypeRegistry, msgtype: str) -> int | None:
