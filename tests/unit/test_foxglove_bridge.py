@@ -245,3 +245,83 @@ def test_port_in_use_is_one_line_error(reg: TypeRegistry) -> None:
         assert "\n" not in str(exc.value)
     finally:
         first.close()
+
+
+# ------------------------------------------------------------------------------ layout
+LAYOUT = ROOT / "src" / "scalf_tools" / "config" / "foxglove_layout.json"
+PANEL_TYPES = {"3D", "Plot", "StateTransitions", "RawMessages"}
+
+
+def _leaves(node: object) -> list[str]:
+    if isinstance(node, str):
+        return [node]
+    assert isinstance(node, dict) and node["direction"] in ("row", "column"), node
+    assert 0 < node["splitPercentage"] < 100, node
+    return _leaves(node["first"]) + _leaves(node["second"])
+
+
+def _message_paths(config: dict) -> list[tuple[str, str]]:
+    """(panel id, message path) of every topic or field the layout's panels read."""
+    out = []
+    for pid, cfg in config.items():
+        kind = pid.split("!")[0]
+        out += [(pid, p["value"]) for p in cfg.get("paths", [])]
+        if kind == "RawMessages":
+            out.append((pid, cfg["topicPath"]))
+        if kind == "3D":
+            out += [(pid, t) for t in cfg.get("topics", {})]
+            out += [(pid, layer["topic"]) for layer in cfg.get("layers", {}).values()
+                    if layer.get("sourceType") == "topic"]
+    return out
+
+
+def _resolve(types: dict, msgtype: str, fields: list[str]) -> str:
+    """Walk `a.b[2].c` through parsed ros2msg definitions; return the leaf's base type."""
+    import re
+
+    kind, detail = "NAME", msgtype
+    for part in fields:
+        m = re.fullmatch(r"(\w+)(?:\[(\d+)\])?", part)
+        assert m and kind == "NAME", f"{part!r} of {msgtype}: not a field of a message"
+        ftypes = dict(types[detail][1])
+        assert m[1] in ftypes, f"{detail} has no field {m[1]!r} ({sorted(ftypes)})"
+        kind, detail = ftypes[m[1]][0].name, ftypes[m[1]][1]
+        if m[2] is not None:
+            assert kind in ("ARRAY", "SEQUENCE"), f"{detail}.{m[1]} is not an array"
+            if kind == "ARRAY":
+                assert int(m[2]) < detail[1], f"{m[1]}[{m[2]}] out of range {detail[1]}"
+            kind, detail = detail[0][0].name, detail[0][1]
+    return detail[0] if kind == "BASE" else detail
+
+
+def test_layout_reads_only_served_topics_and_existing_fields(reg: TypeRegistry) -> None:
+    """The layout parses; its panel tree holds every configured panel once; the 3D panel is
+    in odom following base_link with the URDF from /robot_description; every topic it reads
+    is served by the bridge, and every field path exists in the ros2msg definition the
+    bridge advertises (parsed back with rosbags), ending in a number or bool where plotted."""
+    import json
+
+    from rosbags.typesys import get_types_from_msg
+
+    doc = json.loads(LAYOUT.read_text(encoding="utf-8"))
+    config = doc["configById"]
+    assert sorted(_leaves(doc["layout"])) == sorted(config)
+    assert {pid.split("!")[0] for pid in config} == PANEL_TYPES
+    three_d = next(cfg for pid, cfg in config.items() if pid.startswith("3D!"))
+    assert (three_d["fixedFrame"], three_d["followTf"]) == ("odom", "base_link")
+    assert any(layer["layerId"] == "foxglove.Urdf" and layer["topic"] == "/robot_description"
+               for layer in three_d["layers"].values())
+
+    served = default_config().topics
+    paths = _message_paths(config)
+    assert len(paths) > 30
+    plotted = {"/foot_contacts", "/force_distribution", "/gait_state", "/odom", "/cmd_vel"}
+    assert plotted <= {p.split(".")[0] for _, p in paths}
+    for pid, path in paths:
+        topic, *fields = path.split(".")
+        assert topic in served, f"{pid}: {topic} is not served by the bridge"
+        msgtype = TOPIC_TYPES[topic]
+        types = get_types_from_msg(reg.definition(msgtype)[0], msgtype)
+        leaf = _resolve(types, msgtype, fields)
+        if fields and not pid.startswith("RawMessages"):
+            assert leaf in ("bool", "uint8", "uint32", "int32", "float64"), (pid, path, leaf)
