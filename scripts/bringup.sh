@@ -3,7 +3,7 @@
 # in realtime mode unless --lockstep, and optionally record it. Drive it with
 # `ros2 run scalf_tools teleop_keyboard` from another terminal (same ROS_DOMAIN_ID).
 #   scripts/bringup.sh [--lockstep] [--record DIR] [--world NAME] [--rate HZ] [--viewer]
-#                      [--logs DIR] [--domain ID] [--nice N]
+#                      [--foxglove] [--foxglove-port N] [--logs DIR] [--domain ID] [--nice N]
 #   --lockstep     the sim waits for every tick's command (reproducible, slower than real
 #                  time on a loaded machine); default: realtime (wall-clock pacing)
 #   --record DIR   record every topic to the MCAP bag DIR (must not exist; scripts/record.sh)
@@ -12,11 +12,15 @@
 #                  the fastest this 2-core machine holds with < 1 % missed deadlines in
 #                  every run, see docs/benchmarks.md; 500 in lockstep)
 #   --viewer       MuJoCo passive viewer (needs a display)
+#   --foxglove     live Foxglove view: the foxglove_bridge node on ws://127.0.0.1:8765
+#                  (localhost only; scripts/foxglove_bridge.sh, docs/foxglove.md)
+#   --foxglove-port N  its port (1-65535; implies --foxglove)
 #   --logs DIR     node logs (default out/bringup)
 #   --domain ID    ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID, else 0)
 #   --nice N       niceness of the nodes off the control loop's critical path (gait_fsm,
-#                  planner, recorder), so that sim -> estimator -> vmc -> sim gets a core
-#                  first on a busy machine (default 10 in realtime, 0 in lockstep; 0-19)
+#                  planner, recorder, Foxglove bridge), so that sim -> estimator -> vmc ->
+#                  sim gets a core first on a busy machine (default 10 in realtime, 0 in
+#                  lockstep; 0-19)
 # Ctrl-C (SIGINT), SIGTERM or SIGHUP stops every child: SIGINT to each, SIGTERM after 3.5 s,
 # SIGKILL 1 s later, so all are gone within 5 s; the recorder finalizes the bag on SIGINT
 # and on SIGTERM. It prints when each child was gone. Exit status 0 after a clean stop, 1
@@ -28,6 +32,7 @@ usage() { sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit "${1:-0}"; }
 need() { [ $# -ge 2 ] && [ -n "$2" ] || { echo "bringup.sh: $1 needs a value" >&2; exit 2; }; }
 
 mode=realtime record="" world="" rate="" viewer=0 logs="$ROOT/out/bringup" nice=""
+foxglove=0 foxglove_port=8765
 while [ $# -gt 0 ]; do
   case "$1" in
     --lockstep) mode=lockstep; shift ;;
@@ -36,6 +41,8 @@ while [ $# -gt 0 ]; do
     --world) need "$@"; world="$2"; shift 2 ;;
     --rate) need "$@"; rate="$2"; shift 2 ;;
     --viewer) viewer=1; shift ;;
+    --foxglove) foxglove=1; shift ;;
+    --foxglove-port) need "$@"; foxglove=1; foxglove_port="$2"; shift 2 ;;
     --logs) need "$@"; logs="$2"; shift 2 ;;
     --domain) need "$@"; export ROS_DOMAIN_ID="$2"; shift 2 ;;
     --nice) need "$@"; nice="$2"; shift 2 ;;
@@ -54,6 +61,14 @@ case "$nice" in
   ''|*[!0-9]*) echo "bringup.sh: --nice must be an integer 0-19, got '$nice'" >&2; exit 2 ;;
 esac
 [ "$nice" -le 19 ] || { echo "bringup.sh: --nice must be an integer 0-19, got '$nice'" >&2; exit 2; }
+case "$foxglove_port" in
+  ''|*[!0-9]*|0*) port_ok=0 ;;
+  *) port_ok=1; [ "${#foxglove_port}" -le 5 ] && [ "$foxglove_port" -le 65535 ] || port_ok=0 ;;
+esac
+if [ "$port_ok" = 0 ]; then
+  echo "bringup.sh: --foxglove-port must be an integer 1-65535, got '$foxglove_port'" >&2
+  exit 2
+fi
 if [ -n "$record" ] && [ -e "$record" ]; then
   echo "bringup.sh: --record $record already exists" >&2
   exit 2
@@ -94,6 +109,20 @@ if [ -n "$record" ]; then
     sleep 0.1 || true
   done
   echo "[bringup] recording to $record"
+fi
+if [ "$foxglove" = 1 ]; then
+  scalf_spawn foxglove "$logs/foxglove.log" nice -n "$nice" "$S/foxglove_bridge.sh" \
+    --port "$foxglove_port"
+  # A port in use ends the bridge at once: the loop below then stops everything and shows
+  # its log. It subscribes to topics as they appear, so the sim need not wait for it.
+  for _ in $(seq 200); do
+    grep -q "serving ws://" "$logs/foxglove.log" 2>/dev/null && break
+    [ -z "$(scalf_dead_children)" ] || break
+    [ -z "$stop_signal" ] || break
+    sleep 0.1 || true
+  done
+  echo "[bringup] Foxglove: open ws://127.0.0.1:$foxglove_port with the layout" \
+       "$(ros2 pkg prefix scalf_tools)/share/scalf_tools/config/foxglove_layout.json"
 fi
 scalf_spawn sim "$logs/sim.log" "$S/sim.sh" "${sim_args[@]}"
 scalf_spawn estimator "$logs/estimator.log" "$S/estimator.sh" "${ctl_rate[@]}"
