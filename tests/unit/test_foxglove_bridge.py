@@ -99,6 +99,9 @@ def test_packaged_config_serves_the_default_topics() -> None:
     ({"/tf": -1.0}, "max_rate.tf must be >= 0"),
     ({"/tf": float("nan")}, "max_rate.tf must be >= 0"),
     ({"tf": 1.0}, "not an absolute ROS topic name"),
+    ({"/": 1.0}, "not an absolute ROS topic name"),
+    ({"/a//b": 1.0}, "not an absolute ROS topic name"),
+    ({"/a.b": 1.0}, "not an absolute ROS topic name"),
     ({}, "no topics"),
 ])
 def test_bad_config_is_one_clear_error(rates: dict, match: str) -> None:

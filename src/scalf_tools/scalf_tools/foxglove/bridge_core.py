@@ -45,6 +45,15 @@ def rate_key(topic: str) -> str:
     return "max_rate." + topic.strip("/").replace("/", ".")
 
 
+def check_topic(topic: str) -> str:
+    """`topic` if it is an absolute ROS topic name, else BridgeError."""
+    parts = topic.split("/")
+    if (parts[0] != "" or len(parts) < 2
+            or not all(p.replace("_", "a").isalnum() for p in parts[1:])):
+        raise BridgeError(f"topic {topic!r} is not an absolute ROS topic name")
+    return topic
+
+
 def read_config_file(path: str | Path) -> dict[str, Any]:
     """The `/**` ros__parameters of a bridge parameter file, with `max_rate` flattened to
     {topic: Hz} ('ground_truth: {odom: 50}' -> {'/ground_truth/odom': 50.0})."""
@@ -83,8 +92,7 @@ class BridgeConfig:
         if not self.rates:
             raise BridgeError("no topics to serve")
         for topic, rate in self.rates.items():
-            if not topic.startswith("/") or topic.endswith("/") or "." in topic:
-                raise BridgeError(f"topic {topic!r} is not an absolute ROS topic name")
+            check_topic(topic)
             if not rate >= 0.0:
                 raise BridgeError(f"{rate_key(topic)} must be >= 0 Hz, got {rate}")
             if topic in LATCHED and rate != 0.0:

@@ -29,8 +29,8 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from scalf_description.ros_params import STOP, ConfigError, P, declare_all, run_node, share_file
 from scalf_tools.bag.typesupport import UnknownTypeError
 from scalf_tools.foxglove.bridge_core import (TIME_SOURCES, BridgeConfig, BridgeCore,
-                                              BridgeError, bridge_qos, rate_key,
-                                              read_config_file, read_stamp)
+                                              BridgeError, bridge_qos, check_topic,
+                                              rate_key, read_config_file, read_stamp)
 from scalf_tools.msg_utils import msg_class
 
 CLOCK = "/clock"
@@ -81,6 +81,11 @@ class FoxgloveBridge(Node):
               "without its own entry [Hz]", 0.0, 100_000.0, read_only=True),
             P("topics", [str(t) for t in d["topics"]], "topics to serve [-]", read_only=True),
         ])
+        try:
+            for t in self.p["topics"]:
+                check_topic(t)  # before its max_rate parameter is named after it
+        except BridgeError as exc:
+            raise ConfigError(f"parameter 'topics': {exc}") from None
         if self.p["time_source"] not in TIME_SOURCES:
             raise ConfigError(f"parameter 'time_source' must be sim or wall, got "
                               f"'{self.p['time_source']}'")
