@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Start the whole graph (sim, estimator, vmc, gait_fsm, planner) with the per-node scripts,
-# in realtime mode unless --lockstep, and optionally record it. Drive it with
+# Start the whole graph (sim, estimator, vmc, gait_fsm, planner, state_publisher) with the
+# per-node scripts, in realtime mode unless --lockstep, and optionally record it. Drive it with
 # `ros2 run scalf_tools teleop_keyboard` from another terminal (same ROS_DOMAIN_ID).
 #   scripts/bringup.sh [--lockstep] [--record DIR] [--world NAME] [--rate HZ] [--viewer]
 #                      [--foxglove] [--foxglove-port N] [--logs DIR] [--domain ID] [--nice N]
@@ -18,7 +18,7 @@
 #   --logs DIR     node logs (default out/bringup)
 #   --domain ID    ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID, else 0)
 #   --nice N       niceness of the nodes off the control loop's critical path (gait_fsm,
-#                  planner, recorder, Foxglove bridge), so that sim -> estimator -> vmc ->
+#                  planner, state_publisher, recorder, Foxglove bridge), so that sim -> estimator -> vmc ->
 #                  sim gets a core first on a busy machine (default 10 in realtime, 0 in
 #                  lockstep; 0-19)
 # Ctrl-C (SIGINT), SIGTERM or SIGHUP stops every child: SIGINT to each, SIGTERM after 3.5 s,
@@ -129,6 +129,7 @@ scalf_spawn estimator "$logs/estimator.log" "$S/estimator.sh" "${ctl_rate[@]}"
 scalf_spawn vmc "$logs/vmc.log" "$S/vmc.sh" "${vmc_args[@]}" "${ctl_rate[@]}"
 scalf_spawn gait_fsm "$logs/gait_fsm.log" nice -n "$nice" "$S/gait_fsm.sh" "${ctl_rate[@]}"
 scalf_spawn planner "$logs/planner.log" nice -n "$nice" "$S/planner.sh"
+scalf_spawn state_publisher "$logs/state_publisher.log" nice -n "$nice" "$S/state_publisher.sh"
 
 status=0 running=0
 while [ -z "$stop_signal" ]; do

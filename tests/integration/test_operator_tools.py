@@ -25,7 +25,7 @@ from harness import ROOT, Probe, wait_for
 from ros_helpers import PdCommander
 from scalf_msgs.msg import GaitRequest, GaitState
 
-NODE_NAMES = {"sim", "estimator", "vmc", "gait_fsm", "planner"}
+NODE_NAMES = {"sim", "estimator", "vmc", "gait_fsm", "planner", "state_publisher"}
 
 
 class PtyChild:
@@ -317,12 +317,13 @@ def _assert_stopped_by_signal(b: Bringup) -> None:
 
 
 BAG_TOPICS = ("/clock", "/joint_states", "/imu", "/foot_contacts", "/odom", "/torso_state",
-              "/gait_state", "/leg_targets", "/joint_commands", "/sim/realtime_stats")
+              "/gait_state", "/leg_targets", "/joint_commands", "/sim/realtime_stats", "/tf",
+              "/tf_static", "/robot_description")
 
 
 def test_bringup_ctrl_c_stops_every_child_and_finalizes_the_bag(tmp_path: Path,
                                                                 domain_id: int) -> None:
-    """Realtime bring-up with --record: SIGINT to its process group (Ctrl-C) stops all six
+    """Realtime bring-up with --record: SIGINT to its process group (Ctrl-C) stops all seven
     children (bring-up escalates after 3.5 s), exit 0, and rosbags reads the bag with every
     controller topic."""
     from rosbags.highlevel import AnyReader
@@ -362,7 +363,7 @@ def test_bringup_ctrl_c_stops_every_child_and_finalizes_the_bag(tmp_path: Path,
 
 
 def test_bringup_sigterm_stops_a_lockstep_graph(tmp_path: Path, domain_id: int) -> None:
-    """--lockstep: SIGTERM to the script's pid alone is forwarded; all five children exit
+    """--lockstep: SIGTERM to the script's pid alone is forwarded; all six children exit
     (bring-up escalates after 3.5 s), exit status 0."""
     probe = Probe(domain_id)
     b = Bringup(tmp_path, domain_id, "--lockstep")

@@ -1,14 +1,14 @@
 """Scenario runner: `scripts/run_scenario.sh SCENARIO.yaml --out DIR [--video]`.
 
-Starts the recorder and the whole graph (sim, estimator, vmc, gait_fsm, planner) with
-`ros2 run` in lockstep, each with its installed config/<exe>.yaml and the scenario's
-parameters; applies the scenario's events by sim time (/clock; pushes are published up front
-with their stamps, so they act at exactly their tick); prints a progress line; stops
-everything with SIGINT once the sim reached `duration` (the sim's `stop_after`) and the
-recorder has caught up; then `scenario_report` analyses the bag (scalf_tools.evaluation:
-DIR/metrics.json, plots), evaluates the checks (scalf_tools.evaluation.checks) into
-DIR/report.json, optionally renders DIR/video.mp4 (scalf_tools.evaluation.scenario_video) and
-prints a summary table. A scenario without
+Starts the recorder and the whole graph (sim, state_publisher, estimator, vmc, gait_fsm,
+planner) with `ros2 run` in lockstep, each with its installed config/<exe>.yaml and the
+scenario's parameters; applies the scenario's events by sim time (/clock; pushes are
+published up front with their stamps, so they act at exactly their tick); prints a progress
+line; stops everything with SIGINT once the sim reached `duration` (the sim's `stop_after`)
+and the recorder has caught up; then `scenario_report` analyses the bag
+(scalf_tools.evaluation: DIR/metrics.json, plots), evaluates the checks
+(scalf_tools.evaluation.checks) into DIR/report.json, optionally renders DIR/video.mp4
+(scalf_tools.evaluation.scenario_video) and prints a summary table. A scenario without
 checks is judged by the run's health: no node died and no fall (unless `allow_fall`).
 
 Exit status: 0 every check passed, 1 a check failed (or, without checks, the robot fell), 2 bad
@@ -77,6 +77,13 @@ def run_graph(sc: Scenario, out: Path, domain_id: int, timeout: float,
         sim_topics = ("/clock", "/joint_states", "/imu", "/foot_contacts", "/ground_truth/odom")
         wait_until(lambda: all(f"receiving {t}" in rec.text() for t in sim_topics), 120.0,
                    "the recorder to receive the sim's topics", procs, op.spin)
+        # The state publisher (/robot_description, /tf_static, /tf) is not a controller: it
+        # makes the bag show the robot in Foxglove and RViz (docs/foxglove.md).
+        procs.start("state_publisher", ros_cmd("scalf_description", "state_publisher", {}))
+        wait_until(lambda: all(f"receiving {t}" in rec.text()
+                               for t in ("/robot_description", "/tf_static"))
+                   and "matched /tf" in rec.text(), 120.0,
+                   "the recorder to receive the state publisher's topics", procs, op.spin)
         for pkg, exe in NODES[1:4]:
             procs.start(exe, ros_cmd(pkg, exe, sc.params.get(exe, {})))
         # The recorder subscribes to a topic once it has a publisher: ours (the runner's) and
