@@ -100,6 +100,7 @@ def test_live_view_serves_tf_and_foot_forces_with_ros_schemas(graph) -> None:
 def test_state_publisher_tf_matches_the_leg_kinematics(graph, probe) -> None:
     """/tf base_link -> every foot at a tick equals the leg kinematics of that tick's
     /joint_states (the tree built from the URDF source, checked against robot.yaml)."""
+    from geometry_msgs.msg import WrenchStamped
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
 
@@ -114,24 +115,39 @@ def test_state_publisher_tf_matches_the_leg_kinematics(graph, probe) -> None:
     graph.start("scalf_estimator", "estimator")
     graph.start("scalf_description", "state_publisher")
     graph.start("scalf_vmc", "vmc")
-    wait_for(lambda: probe.count("/tf_static") > 0 and probe.count("/tf") > 200, 120.0,
-             "/tf_static and 200 /tf messages")
+    def sim_t() -> float:
+        m = probe.last("/joint_states")
+        return m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 if m is not None else -1.0
+    wait_for(lambda: probe.count("/tf_static") > 0 and sim_t() >= 1.0, 120.0,
+             "/tf_static and 1 s of sim time")
+    # The stimulus: a 1500 N lateral push 0.5 s ahead; the legs comply, so the check below
+    # sees many poses, not one.
+    t_push = sim_t() + 0.5
+    push = probe.node.create_publisher(WrenchStamped, "/disturbance", qos)
+    wait_for(lambda: push.get_subscription_count() > 0, 30.0, "the sim's /disturbance")
+    w = WrenchStamped()
+    w.header.stamp.sec, w.header.stamp.nanosec = int(t_push), int((t_push % 1.0) * 1e9)
+    w.wrench.force.y = 1500.0
+    push.publish(w)
+    wait_for(lambda: sim_t() >= t_push + 1.5, 120.0, "1.5 s after the push")
     tree = TfTree()
     tree.add(probe.last("/tf_static"), static=True)
     for m in probe.snapshot("/tf"):
         tree.add(m, static=False)
     checked = 0
-    for js in probe.snapshot("/joint_states")[-50:]:
+    poses = []
+    for js in probe.snapshot("/joint_states")[::5]:
         ns = js.header.stamp.sec * 10**9 + js.header.stamp.nanosec
-        if ns not in tree.dynamic.get("rf_hip_link", {}):
+        if ns not in tree.dynamic.get("rf_hip_link", {}) or ns < t_push * 1e9:
             continue
+        poses.append(np.asarray(js.position))
         idx = [list(js.name).index(n) for n in JOINT_NAMES]
         feet = kin.foot_in_body_all(np.asarray(js.position)[idx])
         for i, leg in enumerate(LEG_NAMES):
             p, _ = tree.lookup("base_link", f"{leg}_foot", ns)
             assert np.linalg.norm(p - feet[i]) < 1e-6, (leg, p, feet[i])
         checked += 1
-    assert checked >= 10, f"only {checked} ticks had /tf and /joint_states"
-    q_spread = np.ptp([np.asarray(js.position) for js in probe.snapshot("/joint_states")],
-                      axis=0).max()
-    assert q_spread > 0.05, "the joints did not move (stand-up): the check saw one pose"
+    assert checked >= 50, f"only {checked} ticks after the push had /tf and /joint_states"
+    moved = float(np.ptp(poses, axis=0).max())
+    assert moved > 0.01, f"the joints moved only {moved:.4f} rad after the push"
+    print(f"/tf vs kinematics: {checked} ticks after the push, joints moved {moved:.3f} rad")
