@@ -308,3 +308,16 @@ def test_profile_key(tmp_path: Path) -> None:
                  encoding="utf-8")
     with pytest.raises(ScenarioError, match="params.sim.profile"):
         load_scenario(f)
+
+
+def test_max_abs_mean_vy_takes_the_sideslip_of_the_window() -> None:
+    """A turn that slips outward at -0.2 m/s fails 0.05 m/s; the straight part passes."""
+    sc = _sc(checks={"max_abs_mean_vy:turn": {"limit": 0.05, "from": 5.0},
+                     "max_abs_mean_vy:straight": {"limit": 0.05, "to": 4.0}})
+    t = np.arange(0.0, 10.0, 0.01)
+    s = _series(t, vx=np.full_like(t, 2.5), vy=np.where(t >= 5.0, -0.2, 0.01))
+    res = {r.name: r for r in evaluate_checks(s, sc)}
+    assert not res["max_abs_mean_vy:turn"].passed
+    assert res["max_abs_mean_vy:turn"].value == pytest.approx(0.2)
+    assert res["max_abs_mean_vy:straight"].passed
+    assert res["max_abs_mean_vy:straight"].value == pytest.approx(0.01)

@@ -120,6 +120,17 @@ def _mean_vx(s: RunSeries, sc: Scenario, p: dict[str, Any]) -> tuple[Any, dict[s
                                    "samples": int(m.sum())}
 
 
+def _abs_mean_vy(s: RunSeries, sc: Scenario, p: dict[str, Any]) -> tuple[Any, dict[str, Any]]:
+    m = s.window(p["from"], p["to"])
+    if not m.any():
+        return None, {"reason": "no samples in the window"}
+    v = s.v_yaw[m]
+    return float(abs(v[:, 1].mean())), {"mean_vy_mps": float(v[:, 1].mean()),
+                                        "mean_vx_mps": float(v[:, 0].mean()),
+                                        "mean_yaw_rate_radps": float(v[:, 2].mean()),
+                                        "samples": int(m.sum())}
+
+
 def _flights(s: RunSeries, sc: Scenario, p: dict[str, Any]) -> tuple[Any, dict[str, Any]]:
     if len(s.contacts_t) == 0:
         return None, {"reason": "no /foot_contacts in the bag"}
@@ -252,6 +263,9 @@ CHECKS: dict[str, CheckKind] = {
     "max_mean_vx": CheckKind(
         "<=", "m/s", dict(_WINDOW), lambda p: f"mean forward speed (yaw frame, ground truth) "
         f"{_win(p)}", _mean_vx),
+    "max_abs_mean_vy": CheckKind(
+        "<=", "m/s", dict(_WINDOW), lambda p: f"abs(mean lateral speed) (yaw frame, ground "
+        f"truth) {_win(p)}", _abs_mean_vy),
     "min_flight_phases": CheckKind(
         ">=", "phases", dict(_WINDOW, min_duration=0.02), lambda p: f"flight phases (all four "
         f"Fz < {FLIGHT_THRESHOLD:g} N) of at least {1e3 * p['min_duration']:.0f} ms "
