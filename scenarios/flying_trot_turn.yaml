@@ -1,24 +1,27 @@
 name: flying_trot_turn
 description: >
-  Flying trot in a turn (issue 21 item 6; not a paper experiment). Trot at 1 m/s, flying
-  trot requested at 3 s, 2.5 m/s from 4 s (rate-limited at 1 m/s^2: reached at about 5.5 s),
-  then a 0.3 rad/s left turn from 8 s and a 0.3 rad/s right turn from 16 s, the lateral
-  command 0 throughout. The torso's mean lateral speed in the yaw frame (its sideslip) is
-  taken over each turn once it has settled, and on the straight before it.
+  Flying trot in turns (issue 21 item 6; not a paper experiment). Trot at 1 m/s, flying
+  trot requested at 3 s, 2.5 m/s from 4 s (rate-limited at 1 m/s^2: reached at about
+  5.5 s), a 0.3 rad/s left turn from 8 s, straight again from 15 s, a 0.3 rad/s right turn
+  from 18 s; the lateral command is 0 throughout. The torso's mean lateral speed in the yaw
+  frame (its sideslip) is taken over each turn once it has settled, and on the first
+  straight.
 world: flat
-duration: 24.0
+duration: 26.0
 events:
   - {t: 0.5, gait: trot}
   - {t: 1.0, cmd_vel: {vx: 1.0}}
   - {t: 3.0, gait: flying_trot}
   - {t: 4.0, cmd_vel: {vx: 2.5}, label: straight}
   - {t: 8.0, cmd_vel: {vx: 2.5, wz: 0.3}, label: left turn}
-  - {t: 16.0, cmd_vel: {vx: 2.5, wz: -0.3}, label: right turn}
+  - {t: 15.0, cmd_vel: {vx: 2.5}, label: straight}
+  - {t: 18.0, cmd_vel: {vx: 2.5, wz: -0.3}, label: right turn}
 checks:
   max_abs_mean_vy:straight: {limit: 0.05, from: 6.0, to: 8.0}
-  max_abs_mean_vy:left: {limit: 0.05, from: 11.0, to: 16.0}
-  max_abs_mean_vy:right: {limit: 0.05, from: 19.0, to: 24.0}
-  min_mean_vx: {limit: 2.3, from: 6.0, to: 24.0}
-  gait_at: {limit: flying_trot, t: 23.5}
-  min_flight_phases: {limit: 20, from: 8.0, to: 24.0}
+  max_abs_mean_vy:left: {limit: 0.05, from: 10.0, to: 15.0}
+  max_abs_mean_vy:right: {limit: 0.05, from: 20.0, to: 26.0}
+  min_mean_vx: {limit: 2.3, from: 6.0, to: 26.0}
+  gait_at:left: {limit: flying_trot, t: 14.5}
+  gait_at:right: {limit: flying_trot, t: 25.5}
+  min_flight_phases: {limit: 25, from: 8.0, to: 26.0}
   no_fall: true

@@ -165,3 +165,23 @@ def test_overrides_are_checked_like_the_file() -> None:
         build_setup(_sc(), overrides={"gait_fsm": {"auto_up_speed": "fast"}})
     with pytest.raises(ScenarioError, match="unknown node"):
         build_setup(_sc(), overrides={"gait": {"auto_up_speed": 1.7}})
+
+
+def test_flying_trot_turns_do_not_slip_sideways() -> None:
+    """scenarios/flying_trot_turn.yaml in the harness (issue 21 item 6): at 2.5 m/s and
+    0.3 rad/s the sideslip stays under 0.05 m/s in both turns. Without the planner's turn
+    placement (k_centripetal 0) the same run slips outward by over 0.2 m/s, so the check
+    can fail; the turns were run (the yaw rate) and the robot was in flying trot."""
+    from harness import ROOT
+    from scalf_tools.scenario.parse import load_scenario
+
+    sc = load_scenario(ROOT / "scenarios" / "flying_trot_turn.yaml")
+    res = run_scenario_inprocess(sc)
+    checks = {c.name: c for c in res.checks}
+    assert res.passed, {n: (c.value, c.limit) for n, c in checks.items() if not c.passed}
+    left, right = checks["max_abs_mean_vy:left"], checks["max_abs_mean_vy:right"]
+    assert left.details["mean_yaw_rate_radps"] == pytest.approx(0.3, abs=0.03)
+    assert right.details["mean_yaw_rate_radps"] == pytest.approx(-0.3, abs=0.03)
+    off = run_scenario_inprocess(sc, overrides={"planner": {"k_centripetal": 0.0}})
+    slip = {c.name: c.value for c in off.checks}
+    assert slip["max_abs_mean_vy:left"] > 0.15 and slip["max_abs_mean_vy:right"] > 0.15

@@ -198,6 +198,22 @@ def test_planner_placement_yaw_and_feedback_signs() -> None:
     assert np.all(slow.foot_velocity[:, 0] == pytest.approx(-1.0))  # stance: v^L = -v_d
 
 
+def test_turn_placement_steps_outward_by_the_pendulum_offset() -> None:
+    """Turning left at 2.5 m/s and 0.3 rad/s, every foot lands (H_s / g) v_x w_z further
+    right (outward) than without the term; straight running is unchanged by it."""
+    def placement(k: float, cmd: tuple[float, float, float]) -> np.ndarray:
+        pl = PlannerCore(RP, replace(PlannerConfig(), k_centripetal=k))
+        odom = OdomState(lin_vel=(cmd[0], cmd[1], 0.0), ang_vel=(0.0, 0.0, cmd[2]))
+        return pl.step(_gait_state(cmd_vel=cmd), odom).placement
+    turn = (2.5, 0.0, 0.3)
+    shift = placement(1.0, turn) - placement(0.0, turn)
+    expect = RP.stand_height / RP.gravity * 2.5 * 0.3
+    assert shift[:, 1] == pytest.approx([-expect] * 4)
+    assert shift[:, 0] == pytest.approx([0.0] * 4)
+    straight = (2.5, 0.0, 0.0)
+    assert placement(1.0, straight) == pytest.approx(placement(0.0, straight))
+
+
 def _run_stack(seconds: float, request: GaitRequest, cmd: tuple[float, float, float],
                fsm: GaitFsm | None = None, pl: PlannerCore | None = None,
                t0: float = 0.0) -> tuple[list, GaitFsm, PlannerCore, float]:

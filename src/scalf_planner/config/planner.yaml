@@ -30,6 +30,9 @@
     placement_integral_band: 0.08  # [m/s] integrate only while |v - v_d| is below this: a
                                 # push is eq. 2's job (with 0.15 the integral wound up in
                                 # the pendulum strike: recovery 1.4 -> 2.4 s, harness)
+    k_centripetal: 1.0          # not in the paper: the foot placement of a turn, (H_s / g)
+                                # v_d x w_d (the ground's centripetal force) [-]: 1 is the
+                                # inverted pendulum's value (issue 21 item 6); 0 = off
     raibert_time: "stance"      # T_f of eq. 2: "stance" = t_stand (symmetric stance sweep,
                                 # Raibert) or "swing" = t_swing (paper's wording)
     placement_freeze_phase: 0.8  # chosen: swing phase after which the target is frozen

@@ -162,6 +162,7 @@ class PlannerConfig:
     k_yi: float = 0.5                   # not in eq. 2: placement integral gain in y [-]
     placement_integral_max: float = 0.05  # [m] |k_i * integral| limit per axis
     placement_integral_band: float = 0.08  # [m/s] integrate only while |v - v_d| is below
+    k_centripetal: float = 1.0          # not in eq. 2: turn placement (h / g) v_d x w_d [-]
     raibert_time: str = "stance"        # T_f of eq. 2: "stance" (t_stand) or "swing"
     placement_freeze_phase: float = 0.8  # swing phase after which the target is frozen
     max_step_x: float = 0.35            # [m] |touch-down x - neutral| limit
@@ -211,7 +212,7 @@ class PlannerConfig:
         if not 0.0 < self.placement_freeze_phase <= 1.0:
             raise ValueError("PlannerConfig: placement_freeze_phase must be in (0, 1]")
         for name in ("swing_height", "k_xv", "k_yv", "k_xi", "k_yi", "placement_integral_max",
-                     "placement_integral_band",
+                     "placement_integral_band", "k_centripetal",
                      "max_step_x", "max_step_y",
                      "terrain_pitch_max", "terrain_filter_time", "terrain_min_dx"):
             if getattr(self, name) < 0.0:
@@ -428,6 +429,13 @@ class PlannerCore:
         T_r = gs.t_stand if c.raibert_time == "stance" else gs.t_swing
         feet = self._feet_leg(odom_state)
         p_int = self._placement_integral(gs, odom_state, v_meas, (vx_d, vy_d), dt)
+        # Not in eq. 2: in a steady turn the ground must supply the centripetal force
+        # m v_d x w_d, so the mean foot position lies (h / g) v_d x w_d from under the hip
+        # (the inverted pendulum); without it eq. 2 gets that offset from a lateral
+        # velocity error.
+        if int(gs.gait) != 0:
+            p_int = p_int + c.k_centripetal * (self.H_s / self.g) * np.array(
+                [vy_d * wz_d, -vx_d * wz_d])
         self._update_slope(gs, odom_state, dt)
         h, hd = self._torso_height(gs, H_to, f)
         pitch_d = float(np.clip(c.k_terrain_pitch * self._slope, -c.terrain_pitch_max,

@@ -62,9 +62,6 @@
         # [N m/rad], [N m]
         k_iomega: 1000.0
         i_max_yaw: 200.0
-        # Not in eq. 10: the centripetal force of a turn, F_y = k m v_x,d omega_d in the
-        # yaw frame (m: the robot.yaml mass the controller knows). 0 = off. [-]
-        k_centripetal: 0.0
 
       qp:                     # eq. 11
         # T2 S = diag{10, 10, 200, 10, 10, 10}. Kept: vertical force tracking first.

@@ -322,10 +322,6 @@ class VmcCore:
             tg = replace(tg, vx=tg.vx + g.stand_center_gain * centre[0],
                          vy=tg.vy + g.stand_center_gain * centre[1])
         virtual_wrench(g.torso, fb, tg, self.stand_height, out=self._wrench)
-        # Not in eq. 10: the centripetal force of the commanded turn, m v_x,d omega_d along
-        # H's y (H turns with the torso), scaled like the other velocity forces.
-        self._wrench[1] += (tg.velocity_force_scale * g.torso.k_centripetal * self.mass
-                            * tg.vx * tg.yaw_rate)
         self._velocity_integral(tg, fb, mask, dt)
         gravity_compensation(self.mass, self.gravity, att.roll, att.pitch, frame,
                              out=self._b_static)

@@ -49,7 +49,6 @@ class TorsoGains:
     i_max: float = 300.0  # clamp of each integral force [N]
     k_iomega: float = 1000.0  # not in eq. 10: integral of the yaw-rate error [N m/rad]
     i_max_yaw: float = 200.0  # clamp of the yaw integral torque [N m]
-    k_centripetal: float = 0.0  # not in eq. 10: F_y += k m v_x,d omega_d (a turn) [-]
 
 
 @dataclass
