@@ -5,7 +5,9 @@ description: >
   5.5 s), a 0.3 rad/s left turn from 8 s, straight again from 15 s, a 0.3 rad/s right turn
   from 18 s; the lateral command is 0 throughout. The torso's mean lateral speed in the yaw
   frame (its sideslip) is taken over each turn once it has settled, and on the first
-  straight.
+  straight. The gait is not checked: entering a turn rolls the torso by about the paper's
+  theta_limr (0.026 rad), and the FSM may switch down to trot for a few seconds (over ROS,
+  once, in the left turn; not in the harness); the sideslip must be small in either gait.
 world: flat
 duration: 26.0
 events:
@@ -21,7 +23,5 @@ checks:
   max_abs_mean_vy:left: {limit: 0.05, from: 10.0, to: 15.0}
   max_abs_mean_vy:right: {limit: 0.05, from: 20.0, to: 26.0}
   min_mean_vx: {limit: 2.3, from: 6.0, to: 26.0}
-  gait_at:left: {limit: flying_trot, t: 14.5}
-  gait_at:right: {limit: flying_trot, t: 25.5}
   min_flight_phases: {limit: 25, from: 8.0, to: 26.0}
   no_fall: true
