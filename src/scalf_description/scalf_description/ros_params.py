@@ -57,9 +57,9 @@ def request_stop(*_: Any) -> None:
     """SIGINT / SIGTERM handler: set `STOP` and end the current spin_events wait.
 
     A node flooded with messages (its callbacks cannot keep up) never leaves the
-    EventsExecutor's spin_until_future_complete at its timeout (measured: a subscriber
-    needing 4 ms per message at 2 kHz ignored SIGINT for 12 s, until SIGKILL); completing
-    the future it waits on does end it (the handler runs between two callbacks)."""
+    EventsExecutor's spin_until_future_complete at its timeout (docs/architecture.md §3);
+    completing the future it waits on does end it (the handler runs between two
+    callbacks)."""
     STOP.set()
     for future in list(_SPINNING):
         if not future.done():
@@ -236,7 +236,7 @@ def spin_events(node: Node) -> None:
     never = Future()
     _SPINNING.append(never)
     try:
-        # EventsExecutor.spin() does not return on SIGINT (rclpy 7.1.6, measured), and
+        # EventsExecutor.spin() does not return on SIGINT (docs/architecture.md §3), and
         # spin_once() pays Python overhead per event: spin_until_future_complete on a future
         # that only a stop signal completes (request_stop) dispatches events natively and
         # returns every 0.1 s while idle (or raises ExternalShutdownException on shutdown,

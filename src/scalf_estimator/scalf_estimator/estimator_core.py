@@ -900,9 +900,9 @@ class ContactDebounce:
     """A contact counts once it has lasted `ticks` consecutive samples.
 
     A swing foot that scuffs the ground flickers in and out of contact while it moves at
-    ground speed; trusting it as a foothold pulls the velocity estimate toward zero (measured
-    in flying trot at 3.2 m/s: errors up to 2.8 m/s for a few ticks). A real touch-down only
-    starts counting a few ms later. Shared by the node and the in-process harness.
+    ground speed; trusting it as a foothold pulls the velocity estimate toward zero
+    (docs/estimator.md). A real touch-down only starts counting a few ms later. Shared by
+    the node and the in-process harness.
     """
 
     def __init__(self, ticks: int) -> None:

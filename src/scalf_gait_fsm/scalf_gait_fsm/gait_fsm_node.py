@@ -178,9 +178,9 @@ class GaitFsmNode(Node):
             return
         buf[ns] = msg if value is None else value
         # The range reading is not waited for: a lockstep wait on it stalled the graph at
-        # start-up (stall_check: 4 of 50 hogged runs made the VMC wait input_wait for
-        # /leg_targets). The tick's own reading is used when it is here (the sim publishes it
-        # before the estimator answers the tick), else the newest within range_timeout.
+        # start-up (docs/architecture.md §3, docs/robustness.md). The tick's own reading is
+        # used when it is here (the sim publishes it before the estimator answers the tick),
+        # else the newest within range_timeout.
         if ns in self.odom and ns in self.fc:
             self._step(ns)
 

@@ -385,8 +385,8 @@ class PlannerCore:
         without an estimate.
 
         Eq. 2's proportional term leaves a static error wherever a steady placement offset
-        is needed: in a turn (yaw 0.1 rad/s at 0.5 m/s, flying trot) a +0.1 m/s lateral
-        command gave +0.049 m/s; with k_yi 0.5, +0.098 m/s (in-process harness)."""
+        is needed, e.g. a lateral command in a turn (docs/architecture.md §5, deviations
+        row 8)."""
         c = self.cfg
         if odom_state is None or int(gs.gait) == 0:
             self._vint[:] = 0.0

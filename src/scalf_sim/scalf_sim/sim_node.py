@@ -502,7 +502,7 @@ class SimNode(Node):
             except Exception:  # noqa: BLE001 - the window may already be gone
                 pass
             # The viewer's render thread must end before GLFW's atexit terminate runs
-            # (measured: a segfault otherwise).
+            # (otherwise the process segfaults at exit).
             for t in self.viewer_threads:
                 t.join(timeout=3.0)
             self.viewer = None

@@ -57,9 +57,8 @@ class StandSupervisor:
     legs are held at the stand pose (a 2 cm spawn drop lands on them).
 
     `start_ramp` turns it into a stand-up: the PD set-point moves from the current joint
-    angles to the home pose along a cosine over `duration` (measured: a step to the home
-    pose from the folded legs of a collapsed robot throws the 300 kg torso 1.5 m up; a 1 s
-    ramp lifts it to the stand without overshoot).
+    angles to the home pose along a cosine over `duration`: a step to the home pose from
+    the folded legs of a collapsed robot throws the torso up (docs/architecture.md §3).
     """
 
     def __init__(self, robot: RobotParams, kp: float = 3000.0, kd: float = 80.0) -> None:

@@ -31,13 +31,12 @@ internal forces between the feet (only W = 0.1 per kN^2 there), so the default g
 tolerance 1e-4 admits ~0.1 N errors, and ProxSuite's gap leaves out the multipliers of rows
 it does not count as active: a pyramid face (bound 0) with a negative multiplier, or an f_z
 bound multiplier whose sign names the other bound, passes as PROXQP_SOLVED with the forces
-of a wrong active set (measured against DAQP: up to 28 N on a recorded turning trot, 670 N
-on a synthetic stress sequence). So the gap tolerance is 1e-6 and `duals_consistent`
-rejects such results (re-solved cold: `rejected_solves`, `cold_retries`). The primal
-proximal parameter is 1e-7 (ProxSuite's own refactor_rho_threshold; the default 1e-6 took
-one more iteration on most warm solves) and the inequality dual one is reset to 1e-3 every
-tick (fewer iterations on the touch-down ramps). What these settings changed, measured:
-docs/architecture.md §5, "QP history".
+of a wrong active set (checked against DAQP: docs/architecture.md §5, "QP history"). So
+the gap tolerance is 1e-6 and `duals_consistent` rejects such results (re-solved cold:
+`rejected_solves`, `cold_retries`). The primal proximal parameter is 1e-7 (ProxSuite's own
+refactor_rho_threshold; fewer iterations on warm solves than the default 1e-6) and the
+inequality dual one is reset to 1e-3 every tick (fewer iterations on the touch-down ramps).
+What these settings changed, measured: docs/architecture.md §5, "QP history".
 
 The duality-gap check is on: without it a warm start survives a bound-only change with
 stale multipliers (0 iterations, wrong forces). A solve is cold (no initial guess) on the
@@ -67,10 +66,9 @@ def _load_proxsuite():
     picks on a CPU that has them.
 
     The vectorised builds give results that depend on where the solver's buffers land on
-    the heap (Eigen peels unaligned packets off 16-byte aligned allocations): measured, one
-    QP solved by 60 fresh objects in one process gave 2 distinct bitwise solutions with the
-    AVX2 and the AVX-512 build, 1 with the baseline build, and two lockstep runs of the
-    same trot diverged from the first QP tick. The bindings cannot share a process (nanobind
+    the heap (Eigen peels unaligned packets off 16-byte aligned allocations), so two
+    lockstep runs of the same trot are not bit-identical with them (docs/architecture.md
+    §5, "QP history"). The bindings cannot share a process (nanobind
     registers the same types), so this loads the baseline one under its own name, unless
     proxsuite is imported already or the file is missing."""
     import importlib.util

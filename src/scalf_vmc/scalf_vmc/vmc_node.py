@@ -260,8 +260,8 @@ class VmcNode(Node):
         """The graph this node sees has not changed for start_settle (wall) and every
         subscription is matched with every publisher of its topic in it, or start_wait has
         passed. The first command starts a lockstep run: a gait source discovered or
-        matched a few ticks later misses the first gait ticks (measured: the FSM's
-        /gait_state of the first ready tick, 0.07 s sim after the start)."""
+        matched a few ticks later misses the first gait ticks (docs/robustness.md, "Late
+        matches and the hog test")."""
         if self.last_ns >= 0:
             return True
         now = time.monotonic()

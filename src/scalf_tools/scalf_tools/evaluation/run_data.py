@@ -185,8 +185,8 @@ def _publish_times_by_stamp(bag: Bag, topic: str) -> dict[int, list[int]]:
         data = m.data
         if len(data) >= 12 and data[:2] == b"\x00\x01":
             # Little-endian CDR: the header stamp (and Clock.clock) is the first field, right
-            # after the 4-byte encapsulation header. Reading it in place is 5x faster than a
-            # full deserialization (a 13 s bag: 8 s instead of 50 s to load on this machine).
+            # after the 4-byte encapsulation header. Reading it in place is much faster than
+            # a full deserialization (docs/recording.md, Analysis).
             sec, nsec = struct.unpack_from("<iI", data, 4)
             stamp = sec * 1_000_000_000 + nsec
         else:
