@@ -80,7 +80,8 @@ def clock_ns(cdr: bytes) -> int:
     return sec * 1_000_000_000 + nsec
 
 
-def _qos_names(profile: QoSProfile) -> tuple[str, str]:
+def qos_names(profile: QoSProfile) -> tuple[str, str]:
+    """(reliability, durability) of a QoS profile as lower-case names (`subscription_qos`)."""
     return (ReliabilityPolicy(profile.reliability).name.lower(),
             DurabilityPolicy(profile.durability).name.lower())
 
@@ -186,7 +187,7 @@ class Recorder(Node):
                 self._warn_once(f"types:{name}", f"{name} has several types {types}: skipped")
                 continue
             pubs = self.get_publishers_info_by_topic(name)
-            qos = subscription_qos(_qos_names(i.qos_profile) for i in pubs)
+            qos = subscription_qos(qos_names(i.qos_profile) for i in pubs)
             known = self.subs.get(name)
             if known is not None:
                 known.publishers = len(pubs)

@@ -27,6 +27,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from scalf_description.ros_params import STOP, ConfigError, P, declare_all, run_node, share_file
+from scalf_tools.bag.record_node import qos_names
 from scalf_tools.bag.typesupport import UnknownTypeError
 from scalf_tools.foxglove.bridge_core import (TIME_SOURCES, BridgeConfig, BridgeCore,
                                               BridgeError, bridge_qos, check_topic,
@@ -36,11 +37,6 @@ from scalf_tools.msg_utils import msg_class
 CLOCK = "/clock"
 _FILE_KEYS = ("host", "port", "time_source", "discovery_period", "queue_depth",
               "default_max_rate", "topics")
-
-
-def _qos_names(profile: QoSProfile) -> tuple[str, str]:
-    return (ReliabilityPolicy(profile.reliability).name.lower(),
-            DurabilityPolicy(profile.durability).name.lower())
 
 
 @dataclass
@@ -126,7 +122,7 @@ class FoxgloveBridge(Node):
             pubs = self.get_publishers_info_by_topic(name)
             if not pubs:
                 continue  # only subscribers so far: no QoS to match yet
-            qos = bridge_qos(name, (_qos_names(i.qos_profile) for i in pubs))
+            qos = bridge_qos(name, (qos_names(i.qos_profile) for i in pubs))
             known = self.subs.get(name)
             if known is not None:
                 if known.qos != qos:
