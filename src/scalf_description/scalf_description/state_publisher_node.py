@@ -33,6 +33,10 @@ from scalf_description.tf_convert import TfMessageFiller, odometry_pose
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+# /tf carries three messages per tick (joints, odom, ground truth): 1500 keeps 500 ticks (1 s
+# of sim time at 500 Hz) for a reader that falls behind, such as the recorder on a loaded
+# machine; with 100 (33 ticks) a recorder stall lost /tf ticks from a bag (docs/recording.md).
+TF_QOS = QoSProfile(depth=1500, reliability=ReliabilityPolicy.RELIABLE)
 
 
 class StatePublisherNode(Node):
@@ -51,7 +55,7 @@ class StatePublisherNode(Node):
         self.cfg = cfg
         self.warned: set[str] = set()
         self.fill_joints, self.fill_odom, self.fill_gt = (TfMessageFiller() for _ in range(3))
-        self.pub_tf = self.create_publisher(TFMessage, "/tf", RELIABLE)
+        self.pub_tf = self.create_publisher(TFMessage, "/tf", TF_QOS)
         self.pub_description = self.create_publisher(String, "/robot_description", LATCHED)
         self.pub_static = self.create_publisher(TFMessage, "/tf_static", LATCHED)
         self.pub_description.publish(String(data=self.core.urdf))
