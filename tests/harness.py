@@ -47,6 +47,22 @@ def wait_for(predicate: Callable[[], Any], timeout: float, what: str,
         time.sleep(poll)
 
 
+def proc_report(pids: list[int]) -> str:
+    """State, signal masks and kernel wait channel of each process (why it did not stop)."""
+    out = []
+    for pid in pids:
+        try:
+            st = Path(f"/proc/{pid}/status").read_text()
+            keep = [ln for ln in st.splitlines()
+                    if ln.split(":")[0] in ("Name", "State", "PPid", "SigPnd", "ShdPnd",
+                                            "SigBlk", "SigIgn", "SigCgt")]
+            wchan = Path(f"/proc/{pid}/wchan").read_text().strip()
+            out.append(f"pid {pid}: {'; '.join(keep)}; wchan {wchan}")
+        except OSError as exc:
+            out.append(f"pid {pid}: {exc}")
+    return " | ".join(out)
+
+
 @dataclass
 class Child:
     """One started executable."""
@@ -57,6 +73,7 @@ class Child:
     log_path: Path
     stopped_by_us: bool = False
     stop_signal: str = ""
+    hang_report: str = ""  # proc_report() taken when the stop signal was not enough
 
     def log(self) -> str:
         """The child's combined stdout and stderr so far."""
@@ -130,6 +147,8 @@ class Graph:
             try:
                 child.proc.wait(timeout=wait)
             except subprocess.TimeoutExpired:
+                if not child.hang_report:
+                    child.hang_report = proc_report([child.proc.pid])
                 continue
         return time.monotonic() - t0
 
@@ -144,7 +163,9 @@ class Graph:
             if crashed_before and rc != 0:
                 problems.append(f"{c.name} crashed with exit code {rc}")
             elif c.stop_signal in ("SIGTERM", "SIGKILL"):
-                problems.append(f"{c.name} ignored SIGINT (needed {c.stop_signal})")
+                # The node's own stack dump (run_node, STOP_DUMP_AFTER) is in its log.
+                problems.append(f"{c.name} ignored SIGINT (needed {c.stop_signal}); "
+                                f"{c.hang_report}; its log ends:\n{c.log()[-6000:]}")
             elif c.stop_signal == "SIGINT" and rc not in (0, -signal.SIGINT, 130):
                 problems.append(f"{c.name} exited with {rc} on SIGINT")
             elif "Traceback (most recent call last)" in c.log():

@@ -21,7 +21,7 @@ import pytest
 from geometry_msgs.msg import Twist
 
 from graph_helpers import QOS, Operator, start_full_graph
-from harness import ROOT, Probe, wait_for
+from harness import ROOT, Probe, proc_report, wait_for
 from ros_helpers import PdCommander
 from scalf_msgs.msg import GaitRequest, GaitState
 
@@ -267,22 +267,6 @@ def _graph_processes(domain_id: int) -> list[psutil.Process]:
     return out
 
 
-def _proc_report(pids: list[int]) -> str:
-    """State, signal masks and kernel wait channel of each process (why it did not stop)."""
-    out = []
-    for pid in pids:
-        try:
-            st = Path(f"/proc/{pid}/status").read_text()
-            keep = [ln for ln in st.splitlines()
-                    if ln.split(":")[0] in ("Name", "State", "PPid", "SigPnd", "ShdPnd",
-                                            "SigBlk", "SigIgn", "SigCgt")]
-            wchan = Path(f"/proc/{pid}/wchan").read_text().strip()
-            out.append(f"pid {pid}: {'; '.join(keep)}; wchan {wchan}")
-        except OSError as exc:
-            out.append(f"pid {pid}: {exc}")
-    return " | ".join(out)
-
-
 def _stop_and_check(b: Bringup, procs: list[psutil.Process], send) -> float:
     """Send the stop signal; every child must be gone, leaving no process in its process
     group. Returns the seconds it took. The bring-up's own escalation (SIGTERM after 3.5 s,
@@ -294,7 +278,7 @@ def _stop_and_check(b: Bringup, procs: list[psutil.Process], send) -> float:
     _, alive = psutil.wait_procs(procs, timeout=30.0)
     took = time.monotonic() - t0
     assert not alive, (f"still running 30 s after the signal: {[_name(p) for p in alive]}; "
-                       f"{_proc_report([b.proc.pid] + [p.pid for p in alive])}")
+                       f"{proc_report([b.proc.pid] + [p.pid for p in alive])}")
     b.proc.wait(timeout=30.0)
     for pgid in pgids:
         with pytest.raises(ProcessLookupError):

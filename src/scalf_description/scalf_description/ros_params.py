@@ -11,6 +11,7 @@
 from __future__ import annotations
 
 import contextlib
+import faulthandler
 import os
 import signal
 import sys
@@ -50,6 +51,7 @@ LOCKSTEP_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 STOP = threading.Event()  # set by SIGINT / SIGTERM in nodes started through run_node
+STOP_DUMP_AFTER = 3.0  # s: stack dump of a node not gone this long after SIGINT (harness: 5 s)
 _SPINNING: list[Any] = []  # futures spin_events waits on; a stop signal completes them
 
 
@@ -59,7 +61,12 @@ def request_stop(*_: Any) -> None:
     A node flooded with messages (its callbacks cannot keep up) never leaves the
     EventsExecutor's spin_until_future_complete at its timeout (docs/architecture.md §3);
     completing the future it waits on does end it (the handler runs between two
-    callbacks)."""
+    callbacks).
+
+    A node still alive `STOP_DUMP_AFTER` s later writes every thread's stack to stderr (its
+    log), so a shutdown that hangs names the call it hangs in."""
+    if not STOP.is_set():
+        faulthandler.dump_traceback_later(STOP_DUMP_AFTER, exit=False)
     STOP.set()
     for future in list(_SPINNING):
         if not future.done():
