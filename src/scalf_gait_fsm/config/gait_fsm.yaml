@@ -15,11 +15,11 @@
 
     # --- cmd_vel limits per gait (stand: 0) [m/s, rad/s]. Paper §3.3: trot 2.0 m/s,
     # flying trot 3.2 m/s stable; §3.1 uses 0.1 m/s lateral, 0.1 rad/s yaw.
-    trot_vx_max: 2.6                 # tuned: 2.5 m/s trots stably at 1.5 Hz (paper 2.0)
+    trot_vx_max: 2.6                 # tuned (paper 2.0): docs/architecture.md §5, row 40
     trot_vx_min: -0.8                # chosen: walking backwards
     trot_vy_max: 0.3                 # chosen
     trot_wz_max: 0.5                 # chosen
-    flying_trot_vx_max: 4.0          # tuned: 4.0 commanded runs at 3.78 m/s; 4.5 fell
+    flying_trot_vx_max: 4.0          # tuned (paper 3.2): docs/architecture.md §5, row 40
     flying_trot_vx_min: -0.5         # chosen
     flying_trot_vy_max: 0.3          # chosen
     flying_trot_wz_max: 0.5          # chosen
@@ -48,7 +48,8 @@
     psi_limp: 0.15                   # psi_limp [rad], paper §3.3: terrain inclination
     steady_window: 2.0               # [s] chosen: window of the steady-trot conditions; the
                                      # fluctuations are of the one-cycle moving average (a
-                                     # trot at 1 m/s rolls +-1.6 deg every stride, > theta_limr)
+                                     # steady trot rolls more than theta_limr every stride:
+                                     # docs/architecture.md §5, row 36)
     attitude_abs_limit: 0.2          # [rad] chosen: |roll|, |pitch| backstop; the switch-down
                                      # uses the deviation from the window mean against
                                      # theta_limp / theta_limr, so a steady slope < psi_limp
