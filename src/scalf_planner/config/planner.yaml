@@ -16,11 +16,11 @@
 
     # --- Raibert foot placement, eq. 2 (x and y), yaw rate as omega x hip position
     # eq. 2 puts the desired velocity in the feed-forward term (x_d T_f / 2); the placement
-    # then moves the foot toward the command only if k_xv > T_f / 2 = 0.167 s (at 1.5 Hz):
-    # with 0.08 a lateral command of 0.3 m/s produced -0.05 m/s (measured). In Raibert's
-    # own form (measured velocity in the first term) 0.25 is a feedback gain of 0.083 s.
-    k_xv: 0.25                  # k_xv [s], tuned: trot 0.5-2.5 m/s within 3 % (harness)
-    k_yv: 0.35                  # k_yv [s], tuned: lateral 0.3 m/s -> 0.28 m/s (harness)
+    # then moves the foot toward the command only if k_xv > T_f / 2 = 0.167 s (at 1.5 Hz;
+    # docs/architecture.md §5, row 7). In Raibert's own form (measured velocity in the
+    # first term) 0.25 is a feedback gain of 0.083 s.
+    k_xv: 0.25                  # k_xv [s], tuned (row 7)
+    k_yv: 0.35                  # k_yv [s], tuned (row 7)
     k_xi: 0.0                   # not in the paper: placement integral gain in x [-] (off:
                                 # the VMC's velocity integral removes the x error)
     k_yi: 0.5                   # not in the paper: placement integral gain in y [-]: the
@@ -28,8 +28,8 @@
                                 # the lateral error in turns (the "8", docs/results.md)
     placement_integral_max: 0.05  # [m] limit of each integral placement offset
     placement_integral_band: 0.08  # [m/s] integrate only while |v - v_d| is below this: a
-                                # push is eq. 2's job (with 0.15 the integral wound up in
-                                # the pendulum strike: recovery 1.4 -> 2.4 s, harness)
+                                # push is eq. 2's job (a wider band wound up in the
+                                # pendulum strike: docs/architecture.md §5, row 8)
     k_centripetal: 1.0          # not in the paper: the foot placement of a turn, (H_s / g)
                                 # v_d x w_d (the ground's centripetal force) [-]: 1 is the
                                 # inverted pendulum's value (issue 21 item 6); 0 = off
