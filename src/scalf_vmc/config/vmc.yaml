@@ -14,16 +14,15 @@
       qp_frame: "yaw"
 
       torso:                  # eq. 10, torso virtual spring-damper, frame H
-        # T2 k_x = 500 N/(m/s): the starting value. Tuned in the in-process harness (trot
-        # 1.5 Hz, flat): with 500 the trot lagged 16-20 % (0.76 m/s at 1 m/s commanded);
-        # 1000 halves the lag without the roll oscillation seen at 5000 (the robot fell).
+        # T2 k_x = 500 N/(m/s): the starting value. Tuned: 1000 halves the trot's lag behind
+        # the command without the roll oscillation of 5000 (docs/architecture.md §5, row 17).
         k_x: 1000.0
         # T2 gives no k_y; same as k_x.
         k_y: 1000.0
         # T2 k_xdot = 10000, k_ydot = 20000 "N/m" (garbled; as written 10-32 kN at
         # 1-3.2 m/s). A small feed-forward covers what the massless-leg model misses (swing
-        # leg reaction, leg inertia): 150 N/(m/s) makes the mean trot speed match the
-        # command within 2 % at 0.5, 1 and 2 m/s (measured, docs/architecture.md).
+        # leg reaction, leg inertia): 150 N/(m/s) brings the mean trot speed to the command
+        # (docs/architecture.md §5, row 18).
         k_fx: 150.0
         k_fy: 150.0
         # T2 k_z = 80000 N/m. Kept: sqrt(k_z / m) = 16.3 rad/s (2.6 Hz) vertical mode.
@@ -51,14 +50,14 @@
         # integrated while a foot is in stance), against the static velocity error the paper
         # reports (§3.1, Fig. 8). It drives the ESTIMATED velocity to the command, so it
         # needs an unbiased estimate (the estimator models the foot-sphere rolling). It
-        # removes the trot's 5-8 % speed deficit (measured: docs/architecture.md §5).
+        # removes the trot's static speed deficit (docs/architecture.md §5, row 20).
         # 500 N/m with k_x = 1000 N/(m/s): 2 s integral time. [N/m], [N/m], [N]
         k_ix: 500.0
         k_iy: 500.0
         i_max: 300.0
         # Not in eq. 10 either: an integral of the yaw-rate error. Without it the flying
-        # trot turned at 0.0984 rad/s for a 0.1 rad/s command (the "8", ROS graph), so a
-        # timed reversal came 0.085 rad late. 1000 N m/rad: 2 s integral time with k_omega.
+        # trot turns a little slower than commanded, so the "8"'s timed reversal comes late
+        # (docs/architecture.md §5, row 21). 1000 N m/rad: 2 s integral time with k_omega.
         # [N m/rad], [N m]
         k_iomega: 1000.0
         i_max_yaw: 200.0
@@ -83,8 +82,8 @@
         # Solver internals: forces solved in kN for conditioning; tolerance 1e-6 kN = 1 mN.
         force_scale: 1000.0
         eps_abs: 1.0e-6
-        # Warm solves take 0-5 iterations in steady stance, up to about 11 on the ramp ticks
-        # after a stance change; the cap bounds a bad tick (fallback after it).
+        # The cap bounds a bad tick (fallback after it); warm solves need far fewer
+        # (docs/architecture.md §5, "QP history").
         max_iter: 200
         # Reuse the last good solution for at most 10 ticks (20 ms at 500 Hz), then the
         # static pinv split clipped into the cone.
@@ -110,22 +109,21 @@
       liftoff_ramp_time: 0.03
       # Not in the paper: in a stand (4 stance feet, no swing targets) the velocity target
       # gets k_c * (support centre - B) in frame H, so a push does not leave the torso
-      # hanging 0.3 m off its feet (measured: it then drifted 0.9 m while changing height).
+      # hanging off its feet (docs/architecture.md §5, row 24).
       # k_c = 2 /s with k_x = 500: position mode 1.8 rad/s, zeta 0.46. [1/s]
       stand_center_gain: 2.0
       # Not in the paper: on a slope the QP ("yaw" frame) is solved in the terrain frame (z
       # along the ground normal from /torso_state.terrain_pitch, less this deadband), so the
       # friction pyramid is about the normal the feet push on. With the pyramid about world z
-      # a 30 deg down ramp let the QP ask a rear foot for a braking force 1.2 times its
-      # normal load (friction 0.8): it slipped and the robot ran away and fell (in-process
-      # harness, slope_30deg). The deadband keeps flat-ground runs on world z. [rad]; < 0 off
+      # a 30 deg down ramp let the QP ask a rear foot for more braking force than friction
+      # gives (docs/architecture.md §5, row 30). The deadband keeps flat-ground runs on
+      # world z. [rad]; < 0 off
       terrain_cone_deadband: 0.05
       # On the slope the pyramid widens along it and narrows across it, from (mu, mu) to
       # (terrain_mu_x, terrain_mu_y) over terrain_mu_blend of slope beyond the deadband:
       # climbing 30 deg needs |f_x| / f_z >= tan 30 = 0.577 in the terrain frame, more than
-      # the square pyramid's 0.55. 0.74 / 0.28 is inscribed in the 0.8 cone (0.791). In the
-      # in-process harness slope_30deg passed at 0.25, 0.3 and 0.35 m/s with these values
-      # and fell at all three with the world-z pyramid; 0.72 / 0.30 fell at two of them.
+      # the square pyramid's 0.55. 0.74 / 0.28 is inscribed in the 0.8 cone (0.791); chosen
+      # on slope_30deg (docs/architecture.md §5, row 30).
       terrain_mu_x: 0.74
       terrain_mu_y: 0.28
       terrain_mu_blend: 0.15
