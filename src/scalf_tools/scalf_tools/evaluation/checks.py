@@ -252,6 +252,20 @@ def _impact_vy(s: RunSeries, sc: Scenario, p: dict[str, Any]) -> tuple[Any, dict
     return float(dv[i]), {"trigger_s": t0, "at_s": float(s.t[post][i])}
 
 
+def _impact_dv(s: RunSeries, sc: Scenario, p: dict[str, Any]) -> tuple[Any, dict[str, Any]]:
+    t0 = _trigger_time(sc, p)
+    if t0 is None:
+        return None, {"reason": "no t given and no release_pendulum / push event"}
+    pre = s.window(t0 - p["pre_window"], t0) & (s.t < t0)
+    post = s.window(t0, t0 + p["within"])
+    if not pre.any() or not post.any():
+        return None, {"reason": f"no samples around the trigger at {t0:g} s"}
+    v = s.v_yaw[:, :2]
+    dv = np.linalg.norm(v[post] - v[pre].mean(axis=0), axis=1)
+    i = int(np.argmax(dv))
+    return float(dv[i]), {"trigger_s": t0, "at_s": float(s.t[post][i])}
+
+
 _WINDOW = {"from": None, "to": None}
 CHECKS: dict[str, CheckKind] = {
     "no_fall": CheckKind(
@@ -304,6 +318,10 @@ CHECKS: dict[str, CheckKind] = {
         ">=", "m/s", {"t": None, "within": 1.0, "pre_window": 2.0},
         lambda p: f"the stimulus: largest change of lateral speed from its pre-trigger mean "
         f"within {p['within']:g} s of the trigger", _impact_vy),
+    "min_impact_dv": CheckKind(
+        ">=", "m/s", {"t": None, "within": 1.0, "pre_window": 1.0},
+        lambda p: f"the stimulus: largest change of the horizontal velocity (vector, yaw frame) "
+        f"from its pre-trigger mean within {p['within']:g} s of the trigger", _impact_dv),
 }
 
 

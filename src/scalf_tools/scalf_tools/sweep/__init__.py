@@ -1,0 +1,1 @@
+"""Scenario sweeps on a distributed engine (docs/robustness_maps.md)."""
