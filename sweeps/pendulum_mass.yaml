@@ -4,6 +4,7 @@ description: >
   place: which impact does the robot survive, and how far does it roll?
 scenario: ../scenarios/pendulum_impact.yaml
 survival: no_fall
+preconditions: [gait_at, min_impact_vy]
 axes:
   - {name: pendulum_mass, set: world_params.pendulum_mass, range: {from: 40, to: 120, num: 9},
      unit: kg}

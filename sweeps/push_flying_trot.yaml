@@ -2,9 +2,10 @@ name: push_flying_trot
 description: >
   Lateral push survival in flying trot at 2.5 m/s: a 0.2 s push of 1000-3000 N in 8 directions
   (world frame, 0 deg = forward +x, 90 deg = left +y) at 4 times within one stride
-  (phase 0-0.75 of 1/f after t = 5 s).
+  (phase 0-0.75 of 1/f after t = 6.5 s).
 scenario: ../scenarios/push_flying_trot.yaml
 survival: no_fall
+preconditions: [gait_at, min_impact_dv]
 axes:
   - {name: force, set: events.push.force, values: [1000, 2000, 3000], unit: N}
   - {name: direction_deg, set: events.push.direction_deg, range: {from: 0, to: 315, num: 8},

@@ -5,6 +5,7 @@ description: >
   (phase 0-0.75 of 1/f after t = 3 s).
 scenario: ../scenarios/push_trot.yaml
 survival: no_fall
+preconditions: [min_impact_dv]
 axes:
   - {name: force, set: events.push.force, values: [1000, 2000, 3000], unit: N}
   - {name: direction_deg, set: events.push.direction_deg, range: {from: 0, to: 315, num: 8},

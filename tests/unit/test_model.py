@@ -154,6 +154,18 @@ def test_slope_geometry(params):
     assert friction.geom_friction[g, 0] == 0.55 and friction.geom_priority[g] > 0
 
 
+def test_a_zero_degree_slope_is_flat_ground(params):
+    """slope_deg = 0 (the sim node's declared range starts at 0): flat, no plateau."""
+    m = mjcf.load_model("slope", params, slope_deg=0.0, friction=0.6)
+    for x in (1.0, 3.5, 6.0, 9.0, 12.0):
+        assert _ground_z(m, x, 0.2) == pytest.approx(0.0, abs=1e-9)
+    assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "plateau") == -1
+    g = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "ramp_up")
+    assert m.geom_friction[g, 0] == 0.6
+    with pytest.raises(ValueError, match=r"slope_deg must be in \[0, 60\)"):
+        mjcf.load_model("slope", params, slope_deg=-1.0)
+
+
 def test_rough_is_seeded_with_flat_spawn(params):
     a = mjcf.build_world("rough", params, seed=3)
     assert a == mjcf.build_world("rough", params, seed=3)

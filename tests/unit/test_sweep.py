@@ -25,7 +25,7 @@ def _sweep(tmp_path: Path, body: str, scenario: str = "push_trot.yaml") -> Path:
 
 def test_shipped_sweeps_load_and_span_their_grids() -> None:
     sizes = {"ci_small": 4, "push_trot": 96, "push_flying_trot": 96, "pendulum_mass": 9,
-             "friction_slope": 20}
+             "friction_slope": 20, "push_trot_realistic": 96}
     for name, n in sizes.items():
         s = load_sweep(ROOT / "sweeps" / f"{name}.yaml")
         pts = s.points()
@@ -94,6 +94,8 @@ def test_random_points_are_seeded(tmp_path: Path) -> None:
      "maps[0].x"),
     ("axes:\n  - {name: f, set: events.push.force, values: [99999]}\n", "axes"),
     ("axez: []\n", "axez"),
+    ("axes:\n  - {name: f, set: events.push.force, values: [1]}\npreconditions: [nope]\n",
+     "preconditions[0]"),
 ])
 def test_a_bad_sweep_file_names_the_key(tmp_path: Path, body: str, key: str) -> None:
     with pytest.raises(SweepError) as err:
@@ -111,10 +113,13 @@ def test_rows_round_trip_and_resume(tmp_path: Path) -> None:
     st.append({"f": 2000, "id": "p9999", "status": "error", "survived": False,
                "error": "boom, with a comma"})
     again = RowStore(tmp_path, cols)
-    assert again.finished_ids() == {"p0123", "p9999"}
+    assert again.finished_ids() == {"p0123"}, "an error row is run again on a re-run"
     rows = again.rows()
     assert rows[0]["survived"] is True and rows[0]["max_abs_roll_deg"] == 3.25
     assert rows[1]["error"] == "boom, with a comma"
+    again.append({"f": 2000, "id": "p9999", "status": "ok", "survived": True})
+    assert again.finished_ids() == {"p0123", "p9999"}
+    assert [r["status"] for r in again.rows()] == ["ok", "ok"], "the newest row counts"
     with pytest.raises(ValueError):
         RowStore(tmp_path, cols + ["other"])
 
@@ -132,3 +137,14 @@ def test_maps_and_summary(tmp_path: Path) -> None:
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     md = summary_markdown("t", rows, ["f", "d"], [("d", "f")], {"points": 5})
     assert "| 1000 | 1/2 | 1/1 |" in md
+
+
+def test_invalid_points_are_left_out_of_the_maps() -> None:
+    rows = [{"f": 1, "status": "ok", "valid": True, "survived": True},
+            {"f": 1, "status": "ok", "valid": False, "survived": False},
+            {"f": 1, "status": "error", "survived": False}]
+    _, _, cells = survival_grid(rows, "f", None)
+    assert cells[(1, None)] == (1, 2)
+    md = summary_markdown("t", rows, ["f"], [], {"preconditions": ["gait_at"]})
+    assert "preconditions: gait_at; invalid points (a precondition failed, left out of the " \
+        "maps): 1" in md

@@ -206,10 +206,12 @@ def _slope(p: RobotParams, slope_deg: float = 30.0, friction: float | None = Non
            run_in: float = 3.0, ramp_length: float = 3.0, top_length: float = 2.0,
            width: float = 3.0) -> dict:
     """Flat run-in, ramp up at slope_deg along +x, plateau, ramp down, flat run-out.
-    ramp_length is measured along the ramp surface; the ramp starts at x = run_in."""
+    ramp_length is measured along the ramp surface; the ramp starts at x = run_in. At
+    slope_deg = 0 the ramps lie flat and there is no plateau: flat ground of the same
+    friction (the baseline of a slope sweep)."""
     mu = p.friction if friction is None else float(friction)
-    if not 0.0 < slope_deg < 60.0:
-        raise ValueError(f"slope_deg must be in (0, 60), got {slope_deg}")
+    if not 0.0 <= slope_deg < 60.0:
+        raise ValueError(f"slope_deg must be in [0, 60), got {slope_deg}")
     if min(run_in, ramp_length, top_length, width) <= 0.0:
         raise ValueError("slope: run_in, ramp_length, top_length, width must be > 0")
     th = math.radians(slope_deg)
@@ -228,9 +230,10 @@ def _slope(p: RobotParams, slope_deg: float = 30.0, friction: float | None = Non
         geoms.append(_world_geom(
             name, mu, f'type="box" size="{_f(ramp_length / 2, width / 2, t / 2)}" '
             f'pos="{_f(cx, 0.0, cz)}" euler="0 {_f(sgn * th)} 0" material="terrain"'))
-    geoms.append(_world_geom(
-        "plateau", mu, f'type="box" size="{_f(top_length / 2, width / 2, rise / 2)}" '
-        f'pos="{_f(0.5 * (x1 + x2), 0.0, rise / 2)}" material="terrain"'))
+    if rise > 0.0:
+        geoms.append(_world_geom(
+            "plateau", mu, f'type="box" size="{_f(top_length / 2, width / 2, rise / 2)}" '
+            f'pos="{_f(0.5 * (x1 + x2), 0.0, rise / 2)}" material="terrain"'))
     return {"bodies": geoms}
 
 

@@ -74,7 +74,8 @@ def tasks_of(sweep: Sweep, skip: set[str]) -> tuple[list[dict[str, Any]], int]:
         doc, seed = apply_point(sweep, p)
         out.append({"id": p.id, "index": p.index, "values": p.values, "doc": doc,
                     "src": str(sweep.scenario_path), "seed": seed, "profile": sweep.profile,
-                    "survival": sweep.survival, "checks": checks})
+                    "survival": sweep.survival, "preconditions": sweep.preconditions,
+                    "checks": checks})
     return out, len(points)
 
 
@@ -92,7 +93,7 @@ def write_results(sweep: Sweep, rows: list[dict[str, Any]], out: Path,
     from scalf_tools.sweep.maps import engine_overhead, plot_map, summary_markdown
 
     info = dict(info, overhead_s=engine_overhead(rows), scenario=str(sweep.scenario_path.name),
-                survival=sweep.survival)
+                survival=sweep.survival, preconditions=sweep.preconditions)
     paths = []
     for x, y in sweep.maps:
         name = f"map_{x}" + (f"_{y}" if y else "") + ".png"

@@ -10,9 +10,12 @@ from typing import Any
 def survival_grid(rows: list[dict[str, Any]], x: str, y: str | None
                   ) -> tuple[list[Any], list[Any], dict[tuple[Any, Any], tuple[int, int]]]:
     """Survived and total points per (x value, y value), over every other axis; rows with
-    status error count as points that did not survive."""
+    status error count as points that did not survive, invalid points (a precondition
+    failed: the stimulus did not happen) are left out."""
     cells: dict[tuple[Any, Any], list[int]] = defaultdict(lambda: [0, 0])
     for r in rows:
+        if r.get("status") == "ok" and r.get("valid") is False:
+            continue
         key = (r.get(x), r.get(y) if y else None)
         cells[key][0] += bool(r.get("survived")) and r.get("status") == "ok"
         cells[key][1] += 1
@@ -72,7 +75,10 @@ def summary_markdown(name: str, rows: list[dict[str, Any]], axes: list[str],
              f"- points: {len(rows)} of {info.get('points', len(rows))}; ok {len(ok)}, "
              f"error {len(rows) - len(ok)}; survived {sum(bool(r.get('survived')) for r in ok)},"
              f" every check passed {sum(bool(r.get('passed')) for r in ok)}",
-             f"- survival: {info.get('survival') or 'every check of the base scenario'}",
+             f"- survival: {info.get('survival') or 'every check of the base scenario'}; "
+             f"preconditions: {', '.join(info.get('preconditions') or []) or 'none'}; invalid "
+             f"points (a precondition failed, left out of the maps): "
+             f"{sum(r.get('valid') is False for r in ok)}",
              f"- engine: {info.get('engine', '?')}, {info.get('workers', '?')} workers; "
              f"this run's wall time {info.get('wall_s', 0.0):.1f} s for "
              f"{info.get('ran', 0)} points",

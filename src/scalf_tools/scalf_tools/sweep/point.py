@@ -9,7 +9,7 @@ import traceback
 from typing import Any
 
 # The row's fixed columns after the axes; then per check `<check>` (pass) and `<check>_value`.
-FIXED_COLUMNS = ("id", "index", "status", "passed", "survived", "checks_failed",
+FIXED_COLUMNS = ("id", "index", "status", "valid", "passed", "survived", "checks_failed",
                  "fell", "max_abs_roll_deg", "max_abs_pitch_deg", "vx_error_mean", "push_force_N",
                  "push_at_s", "sim_s", "task_wall_s", "started_at", "finished_at", "worker",
                  "attempts", "error")  # attempts: on an error row of a worker that died
@@ -30,7 +30,8 @@ def _metric(m: dict[str, Any], *path: str) -> Any:
 
 def run_point(task: dict[str, Any]) -> dict[str, Any]:
     """Run one point: `task` holds id, index, values, doc (the scenario), src, seed, profile
-    and survival (a check name or None). Never raises: a failure is a row with status error."""
+    survival (a check name or None) and preconditions (check names: the point is valid when
+    they passed). Never raises: a failure is a row with status error."""
     started = time.time()
     row: dict[str, Any] = {"id": task["id"], "index": task["index"], **task["values"],
                            "started_at": round(started, 3),
@@ -57,6 +58,7 @@ def run_point(task: dict[str, Any]) -> dict[str, Any]:
         push_ev = sc.first_event("push")
         row.update({
             "status": "error" if r.run["error"] else "ok", "passed": bool(r.passed),
+            "valid": all(bool(row.get(c)) for c in task.get("preconditions", [])),
             "survived": bool(survived), "checks_failed": ";".join(failed),
             "fell": _metric(m, "falls", "fell"),
             "max_abs_roll_deg": _abs_max(_metric(m, "attitude", "roll_deg")),

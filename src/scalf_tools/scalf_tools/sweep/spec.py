@@ -6,6 +6,8 @@ A sweep file (docs/robustness_maps.md, "Sweep files"):
     scenario: ../scenarios/push_trot.yaml     # relative to the sweep file
     points: grid                              # or {random: N, seed: S}
     survival: no_fall                         # the check a map shows (default: all checks)
+    preconditions: [min_impact_dv]            # checks that say the point tested what it
+                                              # should (the stimulus); others are invalid
     axes:
       - {name: force, set: events.push.force, values: [1000, 2000, 3000], unit: N}
       - {name: direction_deg, set: events.push.direction_deg, range: {from: 0, to: 315, num: 8}}
@@ -33,7 +35,8 @@ from typing import Any
 
 import numpy as np
 
-TOP_KEYS = ("name", "description", "scenario", "points", "axes", "maps", "survival", "profile")
+TOP_KEYS = ("name", "description", "scenario", "points", "axes", "maps", "survival",
+            "preconditions", "profile")
 EVENT_FIELDS = {"push": ("t", "force", "direction_deg", "phase"),
                 "cmd_vel": ("t", "vx", "vy", "wz")}
 STRIDE_PARAMS = {"trot": "trot_step_frequency", "flying_trot": "flying_trot_step_frequency"}
@@ -82,6 +85,7 @@ class Sweep:
     samples: int = 0
     sample_seed: int = 0
     survival: str | None = None       # a check name, None: every check (the run's verdict)
+    preconditions: list[str] = field(default_factory=list)   # checks a valid point passed
     maps: list[tuple[str, str | None]] = field(default_factory=list)
     description: str = ""
     profile: str | None = None
@@ -317,6 +321,15 @@ def load_sweep(path: str | Path) -> Sweep:
     if survival is not None and survival not in check_names:
         raise _err(src, "survival", f"{survival!r} is not a check of {scen_path.name} "
                    f"({', '.join(check_names) or 'none'})")
+    pre = data.get("preconditions") or []
+    if not isinstance(pre, list):
+        raise _err(src, "preconditions", "must be a list of check names")
+    for i, c in enumerate(pre):
+        if c not in check_names:
+            raise _err(src, f"preconditions[{i}]", f"{c!r} is not a check of {scen_path.name} "
+                       f"({', '.join(check_names) or 'none'})")
+        if c == survival:
+            raise _err(src, f"preconditions[{i}]", f"{c!r} is the survival check itself")
     maps = []
     for i, m in enumerate(data.get("maps") or []):
         if not isinstance(m, dict) or set(m) - {"x", "y"} or "x" not in m:
@@ -330,6 +343,7 @@ def load_sweep(path: str | Path) -> Sweep:
     profile = data.get("profile")
     sweep = Sweep(name=name, source=src, scenario_path=scen_path, scenario_doc=doc, axes=axes,
                   mode=mode, samples=samples, sample_seed=sample_seed, survival=survival,
+                  preconditions=list(pre),
                   maps=maps, description=str(data.get("description", "")).strip(),
                   profile=profile)
     if profile is not None:

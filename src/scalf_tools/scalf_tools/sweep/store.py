@@ -35,13 +35,17 @@ class RowStore:
             csv.writer(fh).writerow([_cell(row.get(c)) for c in self.columns])
 
     def rows(self) -> list[dict[str, Any]]:
-        """Every row so far, values parsed back (numbers, booleans, empty = None)."""
+        """The newest row of every point so far (a re-run appends a point that had an error
+        row again), values parsed back (numbers, booleans, empty = None)."""
         with self.path.open(newline="", encoding="utf-8") as fh:
-            return [{k: _parse(v) for k, v in r.items()} for r in csv.DictReader(fh)]
+            newest = {str(r["id"]): {k: _parse(v) for k, v in r.items()}
+                      for r in csv.DictReader(fh)}
+        return list(newest.values())
 
     def finished_ids(self) -> set[str]:
-        """Ids of the points with a row (ok or error): a re-run skips them."""
-        return {str(r["id"]) for r in self.rows()}
+        """Ids of the points whose newest row is ok: a re-run skips them, and runs the error
+        rows again."""
+        return {str(r["id"]) for r in self.rows() if r.get("status") == "ok"}
 
 
 def _cell(v: Any) -> str:
