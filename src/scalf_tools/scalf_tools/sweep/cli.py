@@ -92,8 +92,19 @@ def write_results(sweep: Sweep, rows: list[dict[str, Any]], out: Path,
     """The maps and summary.md (and summary.json) from every row in DIR."""
     from scalf_tools.sweep.maps import engine_overhead, plot_map, summary_markdown
 
+    runs = []
+    old = out / "summary.json"
+    if old.exists():
+        try:
+            prev = json.loads(old.read_text(encoding="utf-8"))
+            runs = list(prev.get("runs") or ([prev] if prev.get("ran") else []))
+        except (ValueError, AttributeError):
+            runs = []
+    if info.get("ran"):
+        runs.append({k: info.get(k) for k in ("engine", "address", "workers", "ran", "wall_s",
+                                              "task_s")})
     info = dict(info, overhead_s=engine_overhead(rows), scenario=str(sweep.scenario_path.name),
-                survival=sweep.survival, preconditions=sweep.preconditions)
+                survival=sweep.survival, preconditions=sweep.preconditions, runs=runs)
     paths = []
     for x, y in sweep.maps:
         name = f"map_{x}" + (f"_{y}" if y else "") + ".png"

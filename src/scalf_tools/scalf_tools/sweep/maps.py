@@ -79,12 +79,13 @@ def summary_markdown(name: str, rows: list[dict[str, Any]], axes: list[str],
              f"preconditions: {', '.join(info.get('preconditions') or []) or 'none'}; invalid "
              f"points (a precondition failed, left out of the maps): "
              f"{sum(r.get('valid') is False for r in ok)}",
-             f"- engine: {info.get('engine', '?')}, {info.get('workers', '?')} workers; "
-             f"this run's wall time {info.get('wall_s', 0.0):.1f} s for "
-             f"{info.get('ran', 0)} points",
-             f"- task time (inside the workers): {info.get('task_s', 0.0):.1f} s; engine "
-             f"overhead per task {info.get('overhead_s', float('nan')):.3f} s (the gaps "
-             "between one task's end and the next one's start on the same worker)", ""]
+             f"- engine overhead per task {info.get('overhead_s', float('nan')):.3f} s (the "
+             "gaps between one task's end and the next one's start on the same worker)"]
+    for i, run in enumerate(info.get("runs") or []):
+        lines.append(f"- run {i + 1}: {run.get('engine', '?')}, {run.get('workers', '?')} "
+                     f"workers, {run.get('ran', 0)} points in {run.get('wall_s') or 0.0:.1f} s "
+                     f"wall ({run.get('task_s') or 0.0:.1f} s inside the workers)")
+    lines.append("")
     for ax in axes:
         xs, _, cells = survival_grid(rows, ax, None)
         cols = " | ".join(f"{v:g}" if isinstance(v, float) else str(v) for v in xs)
