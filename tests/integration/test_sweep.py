@@ -49,13 +49,13 @@ def test_the_small_sweep_runs_every_point_and_checks_the_rows(small) -> None:
         # the stimulus: the push of the point's force acted at its time and moved the robot
         assert float(r["push_force_N"]) == pytest.approx(float(r["force"]))
         assert float(r["push_at_s"]) == pytest.approx(3.0)
-        assert float(r["min_impact_dv_value"]) > 0.1, r
-        assert r["survived"] == r["no_fall"], "survival is the no_fall check"
+        assert float(r["check.min_impact_dv.value"]) > 0.1, r
+        assert r["survived"] == r["check.no_fall"], "survival is the no_fall check"
     weak = [r for r in rows if r["force"] == "500"]
     assert all(r["survived"] == "true" for r in weak), "a 500 N push felled the trotting robot"
-    strong = {r["direction_deg"]: float(r["min_impact_dv_value"]) for r in rows
+    strong = {r["direction_deg"]: float(r["check.min_impact_dv.value"]) for r in rows
               if r["force"] == "3000"}
-    assert min(strong.values()) > max(float(r["min_impact_dv_value"]) for r in weak), \
+    assert min(strong.values()) > max(float(r["check.min_impact_dv.value"]) for r in weak), \
         "a 3000 N push moved the robot less than a 500 N one"
     assert len({r["worker"] for r in rows}) == 2, "the points did not run on both workers"
     png = out / "map_direction_deg_force.png"

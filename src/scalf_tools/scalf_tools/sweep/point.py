@@ -8,7 +8,8 @@ import time
 import traceback
 from typing import Any
 
-# The row's fixed columns after the axes; then per check `<check>` (pass) and `<check>_value`.
+# The row's fixed columns after the axes; then per check `check.<name>` (pass) and
+# `check.<name>.value` (a prefix no fixed column has: a check may be named like a metric).
 FIXED_COLUMNS = ("id", "index", "status", "valid", "passed", "survived", "checks_failed",
                  "fell", "max_abs_roll_deg", "max_abs_pitch_deg", "vx_error_mean", "push_force_N",
                  "push_at_s", "sim_s", "task_wall_s", "started_at", "finished_at", "worker",
@@ -17,7 +18,7 @@ FIXED_COLUMNS = ("id", "index", "status", "valid", "passed", "survived", "checks
 
 def check_columns(check_names: list[str]) -> list[str]:
     """The two columns of each check of the base scenario."""
-    return [c for name in check_names for c in (name, f"{name}_value")]
+    return [c for name in check_names for c in (f"check.{name}", f"check.{name}.value")]
 
 
 def _metric(m: dict[str, Any], *path: str) -> Any:
@@ -48,17 +49,18 @@ def run_point(task: dict[str, Any]) -> dict[str, Any]:
         by_name = {c.name: c for c in r.checks}
         for name in task["checks"]:
             c = by_name.get(name)
-            row[name] = None if c is None else bool(c.passed)
-            row[f"{name}_value"] = None if c is None else c.value
+            row[f"check.{name}"] = None if c is None else bool(c.passed)
+            row[f"check.{name}.value"] = None if c is None else c.value
         failed = [c.name for c in r.checks if not c.passed]
         surv = task.get("survival")
-        survived = r.passed if surv is None else bool(row.get(surv)) and not r.run["error"]
+        survived = r.passed if surv is None else bool(row.get(f"check.{surv}")) \
+            and not r.run["error"]
         push = next((e for e in r.run["events"] if str(e.get("what", "")).startswith("push")
                      or e.get("label") == "push"), None)
         push_ev = sc.first_event("push")
         row.update({
             "status": "error" if r.run["error"] else "ok", "passed": bool(r.passed),
-            "valid": all(bool(row.get(c)) for c in task.get("preconditions", [])),
+            "valid": all(bool(row.get(f"check.{c}")) for c in task.get("preconditions", [])),
             "survived": bool(survived), "checks_failed": ";".join(failed),
             "fell": _metric(m, "falls", "fell"),
             "max_abs_roll_deg": _abs_max(_metric(m, "attitude", "roll_deg")),

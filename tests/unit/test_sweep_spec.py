@@ -33,6 +33,16 @@ def test_shipped_sweeps_load_and_span_their_grids() -> None:
         assert len({p.id for p in pts}) == n, f"{name}: point ids are not unique"
 
 
+def test_row_columns_are_unique_for_every_shipped_sweep() -> None:
+    """A check may be named like a metric (pendulum_impact's max_abs_roll_deg): its columns
+    must not overwrite the metric's."""
+    from scalf_tools.sweep.cli import columns_of
+
+    for path in sorted((ROOT / "sweeps").glob("*.yaml")):
+        cols = columns_of(load_sweep(path))
+        assert len(cols) == len(set(cols)), f"{path.name}: a column twice"
+
+
 def test_a_push_point_sets_magnitude_direction_and_stride_phase(tmp_path: Path) -> None:
     s = load_sweep(_sweep(tmp_path, """
         axes:
