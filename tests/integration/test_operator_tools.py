@@ -272,7 +272,15 @@ def _stop_and_check(b: Bringup, procs: list[psutil.Process], send) -> float:
     group. Returns the seconds it took. The bring-up's own escalation (SIGTERM after 3.5 s,
     SIGKILL 1 s later) bounds the time; the 30 s here only catches a hang, so that the
     test does not depend on how fast a loaded machine schedules the children."""
-    pgids = {os.getpgid(p.pid) for p in procs}
+    pgids = set()
+    for p in procs:
+        try:
+            pgids.add(os.getpgid(p.pid))
+        except ProcessLookupError:
+            # bringup.sh's own short-lived helpers come and go (a CI run listed one that had
+            # exited by here); a node that is gone before the stop is a failure.
+            assert _name(p) not in NODE_NAMES | {"record"}, \
+                f"{_name(p)} exited before the stop signal:\n{b.output()}"
     t0 = time.monotonic()
     send()
     _, alive = psutil.wait_procs(procs, timeout=30.0)
@@ -292,7 +300,12 @@ def _assert_stopped_by_signal(b: Bringup) -> None:
     3.5 s SIGINT grace to exit: then bringup escalates to SIGTERM and exits 1, which is
     accepted (and printed); SIGKILL or a node that died by itself is not."""
     out = b.output()
-    assert "sent SIGKILL" not in out and "exited on its own" not in out, out
+    if "sent SIGKILL" in out or "exited on its own" in out:
+        # The node logs end with a stack dump of any node still alive 3 s after the stop
+        # signal (ros_params.STOP_DUMP_AFTER): where it hung.
+        logs = "\n".join(f"----- {p.name} -----\n{p.read_text(errors='replace')[-4000:]}"
+                          for p in sorted(b.logs.glob("*.log")))
+        raise AssertionError(f"{out}\n{logs}")
     if b.proc.returncode == 1 and "sent SIGTERM" in out:
         print(f"NOTE: SIGINT was not enough within 3.5 s (load average "
               f"{os.getloadavg()[0]:.1f}):\n{out}")
