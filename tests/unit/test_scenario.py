@@ -152,6 +152,21 @@ def test_impact_check_needs_the_stimulus(tmp_path: Path) -> None:
     assert not res["min_impact_vy"].passed and not res["max_recovery_time"].passed
 
 
+def test_min_impact_dv_sees_a_push_in_any_direction(tmp_path) -> None:
+    f = tmp_path / "push.yaml"
+    f.write_text("name: push\nworld: flat\nduration: 6.0\nevents:\n"
+                 "  - {t: 3.0, push: {force: [1000.0, -1000.0, 0.0]}}\n"
+                 "checks:\n  min_impact_dv: {limit: 0.1, within: 1.0}\n")
+    sc = load_scenario(f)
+    t = np.arange(0.0, 6.0, 0.01)
+    step = (t >= 3.2) & (t < 3.6)
+    res = evaluate_checks(_series(t, vx=np.where(step, 0.3, 0.0),
+                                  vy=np.where(step, -0.4, 0.0)), sc)
+    assert res[0].passed and res[0].value == pytest.approx(0.5)
+    res = evaluate_checks(_series(t, vx=np.full(len(t), 1.0)), sc)   # steady, no push felt
+    assert not res[0].passed and res[0].value == pytest.approx(0.0)
+
+
 def test_return_crossing_interpolates() -> None:
     t = np.linspace(0.0, 10.5, 106)
     x = np.sin(2 * np.pi * t / 10.0)          # back through 0 in +x at t = 10

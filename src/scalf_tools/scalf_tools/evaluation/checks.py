@@ -238,7 +238,10 @@ def _recovery(s: RunSeries, sc: Scenario, p: dict[str, Any]) -> tuple[Any, dict[
     return r.get("recovery_time_s"), r
 
 
-def _impact_vy(s: RunSeries, sc: Scenario, p: dict[str, Any]) -> tuple[Any, dict[str, Any]]:
+def _impact(s: RunSeries, sc: Scenario, p: dict[str, Any], v: np.ndarray
+            ) -> tuple[Any, dict[str, Any]]:
+    """Largest norm of v (N, k) minus its mean over `pre_window` s before the trigger,
+    within `within` s after it."""
     t0 = _trigger_time(sc, p)
     if t0 is None:
         return None, {"reason": "no t given and no release_pendulum / push event"}
@@ -246,24 +249,17 @@ def _impact_vy(s: RunSeries, sc: Scenario, p: dict[str, Any]) -> tuple[Any, dict
     post = s.window(t0, t0 + p["within"])
     if not pre.any() or not post.any():
         return None, {"reason": f"no samples around the trigger at {t0:g} s"}
-    vy = s.v_yaw[:, 1]
-    dv = np.abs(vy[post] - float(vy[pre].mean()))
-    i = int(np.argmax(dv))
-    return float(dv[i]), {"trigger_s": t0, "at_s": float(s.t[post][i])}
-
-
-def _impact_dv(s: RunSeries, sc: Scenario, p: dict[str, Any]) -> tuple[Any, dict[str, Any]]:
-    t0 = _trigger_time(sc, p)
-    if t0 is None:
-        return None, {"reason": "no t given and no release_pendulum / push event"}
-    pre = s.window(t0 - p["pre_window"], t0) & (s.t < t0)
-    post = s.window(t0, t0 + p["within"])
-    if not pre.any() or not post.any():
-        return None, {"reason": f"no samples around the trigger at {t0:g} s"}
-    v = s.v_yaw[:, :2]
     dv = np.linalg.norm(v[post] - v[pre].mean(axis=0), axis=1)
     i = int(np.argmax(dv))
     return float(dv[i]), {"trigger_s": t0, "at_s": float(s.t[post][i])}
+
+
+def _impact_vy(s: RunSeries, sc: Scenario, p: dict[str, Any]) -> tuple[Any, dict[str, Any]]:
+    return _impact(s, sc, p, s.v_yaw[:, 1:2])
+
+
+def _impact_dv(s: RunSeries, sc: Scenario, p: dict[str, Any]) -> tuple[Any, dict[str, Any]]:
+    return _impact(s, sc, p, s.v_yaw[:, :2])
 
 
 _WINDOW = {"from": None, "to": None}
