@@ -10,48 +10,11 @@ import time
 import dask
 from dask.distributed import Client, LocalCluster, as_completed
 
-from common import (busy_cpu, busy_fraction, cpu_delta, cpu_idle_snapshot, loadavg, median,
-                    n_for_one_second, tree_cpu_s, tree_memory, wait_quiet)
+from common import (die_always, die_first, noop, raise_first, report_memory,
+                    busy_cpu, busy_fraction, cpu_delta, cpu_idle_snapshot, loadavg, median,
+                    n_for_one_second, tree_cpu_s, wait_quiet)
 
 R: dict = {"engine": "dask", "version": dask.__version__}
-
-
-def noop(i: int) -> dict:
-    """Tiny task returning a small dict."""
-    return {"i": i, "ok": True}
-
-
-def die_first(marker: str) -> dict:
-    """Kill the worker process on the first attempt (marker absent), succeed afterwards."""
-    if not os.path.exists(marker):
-        open(marker, "w").close()
-        os._exit(1)
-    return {"pid": os.getpid(), "ok": True}
-
-
-def die_always(counter: str) -> dict:
-    """Count attempts in a file, then kill the worker process every time."""
-    with open(counter, "a") as f:
-        f.write("x")
-    os._exit(1)
-
-
-def raise_first(marker: str) -> str:
-    """Raise on the first attempt, succeed afterwards (for retries=)."""
-    if not os.path.exists(marker):
-        open(marker, "w").close()
-        raise RuntimeError("first attempt fails")
-    return "ok"
-
-
-def memory(tag: str) -> None:
-    rows = tree_memory(os.getpid())
-    R[f"mem_{tag}"] = rows
-    tot_rss = sum(r["rss_mib"] for r in rows)
-    tot_pss = sum(r["pss_mib"] for r in rows)
-    print(f"memory {tag}: total RSS {tot_rss:.0f} MiB, PSS {tot_pss:.0f} MiB")
-    for r in rows:
-        print(f"   {r['pid']:>7} RSS {r['rss_mib']:>7.1f} PSS {r['pss_mib']:>7.1f}  {r['cmd']}")
 
 
 def start() -> tuple[LocalCluster, Client, float, float]:
@@ -78,7 +41,7 @@ def bench_main() -> None:
     R.update(startup_workers_ready_s=t_up, startup_first_task_s=t_first)
     print(f"startup: workers ready {t_up:.3f}s, first task done {t_first:.3f}s")
     time.sleep(2)
-    memory("idle")
+    report_memory(R, "idle")
 
     me = os.getpid()
     walls, cpus = [], []
@@ -126,7 +89,7 @@ def bench_main() -> None:
           f"load {loadavg()}")
     del futs
     time.sleep(2)
-    memory("after")
+    report_memory(R, "after")
     t_down = stop(cluster, client)
     R["shutdown_s"] = t_down
     print(f"shutdown: {t_down:.3f}s")

@@ -10,17 +10,17 @@ import time
 os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # no telemetry attempts
 import ray  # noqa: E402
 
-from common import (busy_cpu, busy_fraction, cpu_delta, cpu_idle_snapshot, loadavg,  # noqa: E402
-                    median, n_for_one_second, tree_cpu_s, tree_memory, wait_quiet)
+import common  # noqa: E402
+
+from common import (report_memory,  # noqa: E402
+                    busy_cpu, busy_fraction, cpu_delta, cpu_idle_snapshot, loadavg,  # noqa: E402
+                    median, n_for_one_second, tree_cpu_s, wait_quiet)
 
 R: dict = {"engine": "ray", "version": ray.__version__}
 SCALE = next((float(a.split("=")[1]) for a in sys.argv[1:] if a.startswith("scale=")), 1.0)
 
 
-@ray.remote
-def noop(i: int) -> dict:
-    """Tiny task returning a small dict."""
-    return {"i": i, "ok": True}
+noop = ray.remote(common.noop)
 
 
 @ray.remote
@@ -32,40 +32,10 @@ def pid_sleep(s: float) -> int:
 busy_remote = ray.remote(busy_cpu)
 
 
-@ray.remote(max_retries=1)  # system failures (worker died): retry once, then error
-def die_first(marker: str) -> dict:
-    """Kill the worker process on the first attempt (marker absent), succeed afterwards."""
-    if not os.path.exists(marker):
-        open(marker, "w").close()
-        os._exit(1)
-    return {"pid": os.getpid(), "ok": True}
-
-
-@ray.remote(max_retries=1)
-def die_always(counter: str) -> dict:
-    """Count attempts in a file, then kill the worker process every time."""
-    with open(counter, "a") as f:
-        f.write("x")
-    os._exit(1)
-
-
-@ray.remote
-def raise_first(marker: str) -> str:
-    """Raise on the first attempt, succeed afterwards (needs retry_exceptions=True)."""
-    if not os.path.exists(marker):
-        open(marker, "w").close()
-        raise RuntimeError("first attempt fails")
-    return "ok"
-
-
-def memory(tag: str) -> None:
-    rows = tree_memory(os.getpid())
-    R[f"mem_{tag}"] = rows
-    tot_rss = sum(r["rss_mib"] for r in rows)
-    tot_pss = sum(r["pss_mib"] for r in rows)
-    print(f"memory {tag}: total RSS {tot_rss:.0f} MiB, PSS {tot_pss:.0f} MiB")
-    for r in rows:
-        print(f"   {r['pid']:>7} RSS {r['rss_mib']:>7.1f} PSS {r['pss_mib']:>7.1f}  {r['cmd']}")
+# system failures (worker died): retry once, then error
+die_first = ray.remote(max_retries=1)(common.die_first)
+die_always = ray.remote(max_retries=1)(common.die_always)
+raise_first = ray.remote(common.raise_first)
 
 
 def start() -> tuple[float, float, float]:
@@ -102,7 +72,7 @@ def bench_main() -> None:
     print(f"startup: ray.init {t_init:.3f}s, first task done {t_first:.3f}s, "
           f"2 workers busy {t_two:.3f}s")
     time.sleep(2)
-    memory("idle")
+    report_memory(R, "idle")
 
     me = os.getpid()
     walls, cpus = [], []
@@ -147,7 +117,7 @@ def bench_main() -> None:
           f"({(cpu - ic) / 20 * 1e3:.0f} ms per task); machine busy {busy_fraction(a, b)}, "
           f"load {loadavg()}")
     time.sleep(2)
-    memory("after")
+    report_memory(R, "after")
     t_down = stop()
     R["shutdown_s"] = t_down
     print(f"shutdown: {t_down:.3f}s")

@@ -144,3 +144,43 @@ def wait_quiet(limit_s: float = 90.0, thresh: float = 0.15) -> float:
         f = busy_fraction(a, cpu_idle_snapshot())
         if f < thresh or time.time() > t_end:
             return f
+
+
+# Tasks both engines run (bench_ray wraps them in ray.remote).
+def noop(i: int) -> dict:
+    """Tiny task returning a small dict."""
+    return {"i": i, "ok": True}
+
+
+def die_first(marker: str) -> dict:
+    """Kill the worker process on the first attempt (marker absent), succeed afterwards."""
+    if not os.path.exists(marker):
+        open(marker, "w").close()
+        os._exit(1)
+    return {"pid": os.getpid(), "ok": True}
+
+
+def die_always(counter: str) -> dict:
+    """Count attempts in a file, then kill the worker process every time."""
+    with open(counter, "a") as f:
+        f.write("x")
+    os._exit(1)
+
+
+def raise_first(marker: str) -> str:
+    """Raise on the first attempt, succeed afterwards (Dask: retries=; Ray: retry_exceptions)."""
+    if not os.path.exists(marker):
+        open(marker, "w").close()
+        raise RuntimeError("first attempt fails")
+    return "ok"
+
+
+def report_memory(results: dict, tag: str) -> None:
+    """Print the RSS/PSS of this process tree and store it in results['mem_<tag>']."""
+    rows = tree_memory(os.getpid())
+    results[f"mem_{tag}"] = rows
+    tot_rss = sum(r["rss_mib"] for r in rows)
+    tot_pss = sum(r["pss_mib"] for r in rows)
+    print(f"memory {tag}: total RSS {tot_rss:.0f} MiB, PSS {tot_pss:.0f} MiB")
+    for r in rows:
+        print(f"   {r['pid']:>7} RSS {r['rss_mib']:>7.1f} PSS {r['pss_mib']:>7.1f}  {r['cmd']}")
