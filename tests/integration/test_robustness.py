@@ -242,7 +242,12 @@ def test_vmc_sigkill_damps_records_and_restarts_to_a_stand(graph, probe, tmp_pat
     t_restart = op.clock()  # no command may carry a stamp between the kill and this
     vmc2 = graph.start("scalf_vmc", "vmc", name="vmc_restarted")
     wait_for(lambda: "commands are back" in sim.log(), 60.0, "the sim to resume lockstep")
-    t_back = op.clock()
+    # The resume time by the sim's own log: the probe's newest /clock can trail the sim by
+    # a second of sim time on a loaded machine (a CI run read 0.7 s early: inside the ramp).
+    m = re.search(r"commands are back: damping released at t = (\d+\.\d+) s", sim.log())
+    assert m, sim.log()
+    t_back = float(m.group(1))
+    assert t_back > t_kill, "the resume came after the kill"
     assert "joined a running graph" in vmc2.log()
     op.wait_until(t_back + 2.0)
     w = op.window(t_back + 1.5, t_back + 2.0)

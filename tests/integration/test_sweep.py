@@ -89,30 +89,43 @@ def test_a_bad_sweep_file_exits_2_in_one_line(small, tmp_path: Path) -> None:
 
 
 def _dies_on_first_attempt(task: dict) -> dict:
+    """A point that dies with its worker (os._exit) on its first attempt, or on every
+    attempt when `always`; each attempt appends a line to its marker file."""
     marker = Path(task["marker"])
-    if task["always"] or not marker.exists():
-        marker.touch()
+    first = not marker.exists()
+    with marker.open("a") as fh:
+        fh.write(f"{os.getpid()}\n")
+    if task["always"] or (first and task["dies"]):
         os._exit(1)
     return {"id": task["id"], "index": task["index"], "status": "ok", "pid": os.getpid()}
 
 
-def test_a_point_whose_worker_dies_is_retried_once_then_an_error_row(small,
-                                                                     tmp_path: Path) -> None:
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_point_whose_worker_dies_is_retried_once_then_an_error_row(small, tmp_path: Path,
+                                                                     workers: int) -> None:
+    """A point dying once is retried and passes; one dying every time is an error row after
+    two attempts; a point that never dies is an ok row, also when it waited on the worker
+    that died or its result was lost with it (Dask charges a death to every task assigned
+    to that worker: with one worker, all three share it)."""
     import cloudpickle
 
     from scalf_tools.sweep.engine import run_tasks
 
     cloudpickle.register_pickle_by_value(sys.modules[__name__])
-    tasks = [{"id": "ponce", "index": 0, "values": {"a": 1}, "always": False,
-              "marker": str(tmp_path / "once")},
-             {"id": "palways", "index": 1, "values": {"a": 2}, "always": True,
-              "marker": str(tmp_path / "always")}]
+    spec = [("palways", True, True), ("ponce", False, True), ("pgood", False, False)]
+    tasks = [{"id": name, "index": i, "values": {"a": i}, "always": always, "dies": dies,
+              "marker": str(tmp_path / name)} for i, (name, always, dies) in enumerate(spec)]
     rows: list[dict] = []
-    info = run_tasks(tasks, rows.append, _dies_on_first_attempt, workers=2)
-    assert info["local"] and info["workers"] == 2
+    info = run_tasks(tasks, rows.append, _dies_on_first_attempt, workers=workers)
+    assert info["local"] and info["workers"] == workers
     by_id = {r["id"]: r for r in rows}
-    assert (tmp_path / "once").exists(), "the first attempt did not run"
+    assert len(rows) == 3 and set(by_id) == {"palways", "ponce", "pgood"}, rows
+    attempts = {name: len((tmp_path / name).read_text().split()) for name, _, _ in spec}
+    # A finished point whose result was still on a worker that died later runs once more.
+    assert attempts["palways"] == 2 and attempts["ponce"] >= 2 and attempts["pgood"] >= 1, \
+        attempts
     assert by_id["ponce"]["status"] == "ok", by_id["ponce"]
+    assert by_id["pgood"]["status"] == "ok", by_id["pgood"]
     assert by_id["palways"]["status"] == "error"
     assert "worker died 2 times" in by_id["palways"]["error"]
     assert by_id["palways"]["attempts"] == 2

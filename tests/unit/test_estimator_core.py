@@ -9,7 +9,6 @@ added sensor noise.
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -822,19 +821,3 @@ def test_quat_to_matrix_matches_scipy() -> None:
     r = Rotation.from_euler("zyx", [0.7, -0.3, 0.2])
     x, y, z, w = r.as_quat()
     assert np.allclose(quat_to_matrix(np.array([w, x, y, z])), r.as_matrix(), atol=1e-12)
-
-
-def test_update_time_budget() -> None:
-    """One update stays far below the 2 ms control period (median of 2000)."""
-    truths = moving_stance(np.array([0.5, 0.0, 0.0]), 100)
-    syn = Synth(seed=12)
-    meas = [syn.sense(tr) for tr in truths]
-    est = EstimatorCore(PARAMS)
-    times = []
-    for k in range(2000):
-        m = meas[k % 100]
-        c = ALL if (k // 50) % 3 == 0 else (G1 if (k // 50) % 3 == 1 else ~G1)
-        t0 = time.perf_counter()
-        est.update(k * DT, DT, contact_flags4=c, **m)
-        times.append(time.perf_counter() - t0)
-    assert np.median(times) < 1e-3

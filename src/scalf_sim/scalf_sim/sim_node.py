@@ -401,7 +401,8 @@ class SimNode(Node):
             self.get_logger().info("first command received: stepping")
         if self.damping:
             self.damping = False
-            self.get_logger().info("commands are back: damping released")
+            self.get_logger().info(
+                f"commands are back: damping released at t = {now_ns * 1e-9:.3f} s (sim)")
         self.tau = tau
         if self.lockstep:
             self._step(tau)
