@@ -83,7 +83,7 @@ def test_quit_sends_zero_and_unknown_keys_do_nothing() -> None:
     """Ctrl-D / Ctrl-C quit with a zero command; other keys change nothing."""
     core = TeleopCore()
     press(core, "wwq")
-    for key in ("x", "Z", "esc", "\n", "9"):
+    for key in ("z", "Z", "esc", "\n", "9"):
         action = core.handle(key)
         assert not (action.publish_cmd or action.quit or action.gait is not None)
     assert core.command == pytest.approx((0.2, 0.0, 0.1))
@@ -129,3 +129,15 @@ def test_status_line_shows_command_request_and_gait_state() -> None:
     assert "stand -> trot: requested" in line and "no gait_fsm" not in line
     view = GaitView(FLYING_TROT, AUTO, (3.0, 0.0, 0.0), True, "", 1.0)
     assert "gait flying trot (switching)" in status_line(core, view, True)
+
+
+def test_estop_keys_and_fall_reset() -> None:
+    core = TeleopCore()
+    core.handle("w")
+    a = core.handle("x")
+    assert a.estop is True and a.publish_cmd and core.command == (0.0, 0.0, 0.0)
+    a = core.handle("X")
+    assert a.estop is False and not a.publish_cmd
+    a = core.handle("r")
+    assert a.reset_fall and a.estop is None and a.gait is None
+    assert core.handle("w").estop is None

@@ -9,6 +9,9 @@
     command_timeout: 0.5     # [s] wall time without /joint_commands before joint damping
     resend_period: 0.2       # [s] re-send the current tick while waiting for a command
     damping_kd: 80.0         # [N m s/rad] safe behaviour: tau = -kd * qd
+    command_reject_factor: 2.0  # [-] chosen: an effort beyond 2x the joint's torque limit
+                             # is a broken controller: rejected, its tick damped (up to it
+                             # the actuators saturate as usual)
     disturbance_duration: 0.2  # [s] each /disturbance message pushes this long
     disturbance_max_force: 20000.0  # [N] larger pushes are rejected with one warning
     disturbance_max_torque: 5000.0  # [N m] larger push torques are rejected likewise

@@ -16,6 +16,14 @@ current tick, or while damped one at most `resume_window` (sim) older, resumes n
 operation. /disturbance (WrenchStamped, world frame) pushes the torso for
 `disturbance_duration` seconds, starting at its header stamp if that lies in the future.
 
+What reaches the actuators goes through `scalf_sim.command_gate.CommandGate`: a command with
+wrong names, a wrong length, NaN or inf, or an effort beyond `command_reject_factor` times
+the torque limit is rejected with one line per kind, and its tick is stepped with joint
+damping (counted; the totals are logged at shutdown). The `/estop` service
+(std_srvs/SetBool: true engages, false releases) closes the valves: from the next step every
+command is replaced by joint damping until it is released. It answers with the tick it
+acted at; /estop_state (std_msgs/Bool, transient local) says whether it is engaged.
+
 Fault injection (tests, docs/robustness.md), from sim time `fault_start`, seeded by `seed`
 (its own generator: the sensor noise does not change): `fault_imu_dropout_prob` publishes a
 tick's IMU sample with NaN readings (a sample the driver lost) with that probability;
@@ -42,16 +50,18 @@ from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState, Range
-from std_srvs.srv import Trigger
+from std_msgs.msg import Bool
+from std_srvs.srv import SetBool, Trigger
 
-from scalf_description.params import JOINT_NAMES, joint_order
+from scalf_description.params import JOINT_NAMES
 from scalf_description.ros_params import (
     LOCKSTEP_QOS, ConfigError, P, declare_all, load_robot, ns_to_stamp, robot_params_param,
     run_node, spin_events, stamp_to_ns)
 from scalf_msgs.msg import FootContacts
+from scalf_sim.command_gate import CommandGate
 from scalf_sim.realtime_stats import DeadlineMonitor, DeadlineSnapshot, snapshot_to_pairs
 from scalf_sim.profile import PROFILES, param_specs, profile_from_params
 from scalf_sim.sim_core import SimCore
@@ -85,6 +95,8 @@ PARAMS = [
     P("resume_window", 0.5, "while damped, a command this much older than the current tick "
       "resumes [s, sim]", 0.0, 10.0),
     P("damping_kd", 80.0, "joint damping gain of the safe behaviour [N m s/rad]", 0.0, 2000.0),
+    P("command_reject_factor", 2.0, "a /joint_commands effort beyond this times the joint's "
+      "torque limit is rejected and the tick damped [-]", 1.0, 100.0, read_only=True),
     P("disturbance_duration", 0.2, "duration of one /disturbance push [s]", 0.001, 10.0),
     P("disturbance_max_force", 20000.0, "largest accepted push force [N]", 0.0, 1.0e6),
     P("disturbance_max_torque", 5000.0, "largest accepted push torque [N m]", 0.0, 1.0e6),
@@ -186,8 +198,7 @@ class SimNode(Node):
         self.last_cmd_wall = time.monotonic()
         self.last_pub_wall = 0.0
         self.pending_push: list[tuple[int, np.ndarray, np.ndarray]] = []
-        self.cmd_index: np.ndarray | None = None
-        self.cmd_names: list[str] = []
+        self.gate = CommandGate(self.core.torque_limits, self.p["command_reject_factor"])
         self.warned: set[str] = set()
         self.stopped = False
         self.cmd_stamp: int | None = None
@@ -215,6 +226,11 @@ class SimNode(Node):
                                  RELIABLE)
         self.create_subscription(WrenchStamped, "/disturbance", self._on_disturbance, RELIABLE)
         self.create_service(Trigger, "/sim/release_pendulum", self._on_release)
+        self.create_service(SetBool, "/estop", self._on_estop)
+        self.pub_estop = self.create_publisher(Bool, "/estop_state", QoSProfile(
+            depth=1, reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        self.pub_estop.publish(Bool(data=False))
         self._alloc_msgs()
         self.watchdog_period = min(0.02, self.p["command_timeout"] / 4)
         self.watchdog = self.create_timer(self.watchdog_period, self._on_watchdog)
@@ -342,8 +358,11 @@ class SimNode(Node):
         return flags, forces
 
     # ----------------------------------------------------------------- stepping
-    def _step(self, tau: np.ndarray, cmd_stamp: int | None = None) -> None:
-        """One control period with `tau` (the command stamped `cmd_stamp`, None: damping)."""
+    def _step(self, tau: np.ndarray | None, cmd_stamp: int | None = None) -> None:
+        """One control period with `tau` (the command stamped `cmd_stamp`); joint damping
+        when `tau` is None (a rejected command) or the e-stop is engaged."""
+        if tau is None or self.gate.estop:
+            tau = self.core.damping_torques(self.p["damping_kd"])
         t_ns = self.tick * self.period_ns
         if self.deadlines is not None:
             self.deadlines.step(t_ns, cmd_stamp, time.monotonic())
@@ -360,29 +379,16 @@ class SimNode(Node):
         self._publish()
 
     def _command_to_tau(self, msg: JointState) -> np.ndarray | None:
-        names = list(msg.name)
-        if names != self.cmd_names:
-            try:
-                self.cmd_index = joint_order(names)
-            except ValueError:
-                self._warn_once("names", f"/joint_commands must name all joints "
-                                f"{list(JOINT_NAMES)}; got {names}: ignored")
-                return None
-            self.cmd_names = names
-        if len(msg.effort) != len(names):
-            self._warn_once("len", "/joint_commands effort length differs from name: ignored")
-            return None
-        tau = np.asarray(msg.effort, dtype=float)[self.cmd_index]
-        if not np.all(np.isfinite(tau)):
-            self._warn_once("nan", "/joint_commands with NaN/inf effort: damping this tick")
-            return self.core.damping_torques(self.p["damping_kd"])
-        return tau
+        """The torques of a command, or None (joint damping) when the gate rejects it (one
+        line per kind)."""
+        verdict = self.gate.check(msg.name, msg.effort)
+        if verdict.tau is None:
+            self._warn_once(f"cmd_{verdict.kind}", f"{verdict.text}: rejected, joint damping "
+                            "for its tick (reported once per kind, counted)")
+        return verdict.tau
 
     def _on_command(self, msg: JointState) -> None:
         if self.stopped:
-            return
-        tau = self._command_to_tau(msg)
-        if tau is None:
             return
         stamp = stamp_to_ns(msg.header.stamp)
         now_ns = self.tick * self.period_ns
@@ -392,6 +398,7 @@ class SimNode(Node):
             # the sim steps in real time and a returning controller is always a few ticks
             # behind, so a recent one resumes lockstep (applied to the current tick).
             return
+        tau = self._command_to_tau(msg)
         self.last_cmd_wall = time.monotonic()
         self.cmd_stamp = stamp
         if self.deadlines is not None:
@@ -437,7 +444,7 @@ class SimNode(Node):
             period = self.period_ns * 1e-9
             burst = int(math.ceil(self.watchdog_period / period)) + 1
             while self._damp_next <= now and not self.stopped and burst > 0:
-                self._step(self.core.damping_torques(self.p["damping_kd"]))
+                self._step(None)
                 self._damp_next += period
                 burst -= 1
             if self._damp_next <= now:
@@ -471,6 +478,25 @@ class SimNode(Node):
         self.pending_push.append((start, force, torque))
         self.pending_push.sort(key=lambda x: x[0])
 
+    def _on_estop(self, req: SetBool.Request, resp: SetBool.Response) -> SetBool.Response:
+        """Engage (true) or release (false) the e-stop; the answer names the tick."""
+        t = self.tick * self.period_ns * 1e-9
+        if req.data:
+            new = self.gate.engage(self.tick)
+            resp.message = (f"e-stop engaged at t = {t:.3f} s (tick {self.tick}): joint "
+                            f"damping kd={self.p['damping_kd']:.0f} N m s/rad from the step "
+                            "of this tick until released" if new else
+                            f"e-stop already engaged since tick {self.gate.estop_tick}")
+        else:
+            new = self.gate.release()
+            resp.message = (f"e-stop released at t = {t:.3f} s (tick {self.tick}): commands "
+                            "act again" if new else "e-stop was not engaged")
+        if new:
+            self.get_logger().warning(resp.message)
+            self.pub_estop.publish(Bool(data=self.gate.estop))
+        resp.success = True
+        return resp
+
     def _on_release(self, _req: Trigger.Request, resp: Trigger.Response) -> Trigger.Response:
         try:
             self.core.release_pendulum()
@@ -497,6 +523,10 @@ class SimNode(Node):
         if self.deadlines is not None and self.deadlines.start is not None:
             snap = self.deadlines.snapshot(time.monotonic())
             print(f"[sim] realtime totals: {_deadline_text(snap)}", flush=True)
+        bad = {k: n for k, n in self.gate.rejected.items() if n}
+        if bad:
+            print(f"[sim] /joint_commands rejected (ticks damped): "
+                  f"{', '.join(f'{k} {n}' for k, n in bad.items())}", flush=True)
         if self.viewer is not None:
             try:
                 self.viewer.close()

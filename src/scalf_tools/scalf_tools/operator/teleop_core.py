@@ -26,6 +26,8 @@ MOVE_KEYS: dict[str, tuple[int, int]] = {
 STOP_KEYS = frozenset({" ", "k"})
 GAIT_KEYS = {"0": STAND, "1": TROT, "2": FLYING_TROT, "3": AUTO}
 HELP_KEYS = frozenset({"h", "?"})
+ESTOP_KEY, ESTOP_RELEASE_KEY = "x", "X"   # the sim's /estop service: engage / release
+RESET_FALL_KEY = "r"                      # the gait FSM's /gait_fsm/reset_fall service
 QUIT_KEYS = frozenset({"\x03", "\x04"})  # Ctrl-C (when the terminal sends it), Ctrl-D
 
 HELP = """\
@@ -35,6 +37,9 @@ SCalf keyboard teleop: publishes /cmd_vel (base_link) and /gait_request
   q / e  or  left / right  yaw  +/- one step   (turn left / right)
   space or k               stop (all zero)
   0 stand   1 trot   2 flying trot   3 auto    (gait requests; the gait FSM decides)
+  x                        E-STOP: valves closed, joints damped (also zeroes the command)
+  X (shift-x)              release the e-stop
+  r                        reset a detected fall (the robot stands up, then stands)
   h or ?                   this help
   Ctrl-C or Ctrl-D         quit (sends a zero command first)"""
 
@@ -106,6 +111,8 @@ class Action:
     gait: int | None = None
     quit: bool = False
     show_help: bool = False
+    estop: bool | None = None   # True: engage the e-stop, False: release it
+    reset_fall: bool = False
     message: str = ""
 
 
@@ -151,6 +158,13 @@ class TeleopCore:
             self.requested = GAIT_KEYS[key]
             return Action(gait=self.requested,
                           message=f"requested {GAIT_NAMES[self.requested]}")
+        if key == ESTOP_KEY:
+            self.stop()
+            return Action(publish_cmd=True, estop=True, message="E-STOP requested")
+        if key == ESTOP_RELEASE_KEY:
+            return Action(estop=False, message="e-stop release requested")
+        if key == RESET_FALL_KEY:
+            return Action(reset_fall=True, message="fall reset requested")
         if key in HELP_KEYS:
             return Action(show_help=True)
         if key in QUIT_KEYS:

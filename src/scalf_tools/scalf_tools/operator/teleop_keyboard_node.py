@@ -3,8 +3,10 @@ teleop_twist_keyboard).
 
 Reads single keys from the terminal (ICANON and ECHO off, restored on every exit path),
 publishes /cmd_vel (geometry_msgs/Twist, base_link) on each key and every 1/`repeat_rate` s,
-and /gait_request (scalf_msgs/GaitRequest) on the gait keys; shows the command and the gait
-FSM's /gait_state on one status line. The key logic is `scalf_tools.operator.teleop_core`.
+and /gait_request (scalf_msgs/GaitRequest) on the gait keys; calls the sim's /estop
+(std_srvs/SetBool) on x / X and the gait FSM's /gait_fsm/reset_fall (std_srvs/Trigger) on r,
+and prints their answers; shows the command and the gait FSM's /gait_state on one status
+line. The key logic is `scalf_tools.operator.teleop_core`.
 
 Ctrl-C, Ctrl-D, SIGTERM or a closed terminal: publish a zero command, restore the terminal,
 exit 0. stdin that is not a terminal: one line saying so, exit 2.
@@ -30,6 +32,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
+from std_srvs.srv import SetBool, Trigger
 
 from scalf_description.ros_params import ConfigError, P, declare_all
 from scalf_msgs.msg import GaitRequest, GaitState
@@ -70,6 +73,9 @@ class TeleopNode(Node):
         self.lock = threading.Lock()
         self.pub_cmd = self.create_publisher(Twist, "/cmd_vel", RELIABLE)
         self.pub_gait = self.create_publisher(GaitRequest, "/gait_request", RELIABLE)
+        self.estop_client = self.create_client(SetBool, "/estop")
+        self.reset_client = self.create_client(Trigger, "/gait_fsm/reset_fall")
+        self.answers: list[str] = []   # service answers, printed by the key loop
         self._gait_raw: bytes | None = None
         self.last_status = ""
         self._fsm_checked = -1e9
@@ -97,6 +103,20 @@ class TeleopNode(Node):
         m.header.stamp = self.get_clock().now().to_msg()
         m.gait = gait
         self.pub_gait.publish(m)
+
+    def call(self, client, request, what: str) -> str:
+        """Send a service request (the answer is printed when it comes); '' or why not."""
+        if not client.service_is_ready():
+            return f" ({what}: no {client.srv_name} service in the graph)"
+        fut = client.call_async(request)
+
+        def done(f) -> None:
+            resp = f.result()
+            with self.lock:
+                self.answers.append(f"{what}: {resp.message}" if resp is not None
+                                    else f"{what}: no answer")
+        fut.add_done_callback(done)
+        return ""
 
     def gait_view(self) -> GaitView | None:
         """The newest /gait_state, or None."""
@@ -129,6 +149,12 @@ class TeleopNode(Node):
             self.publish_gait(action.gait)
             if not self.fsm_connected():
                 action.message += " (no gait_fsm subscribed to /gait_request yet)"
+        if action.estop is not None:
+            action.message += self.call(self.estop_client, SetBool.Request(data=action.estop),
+                                        "/estop")
+        if action.reset_fall:
+            action.message += self.call(self.reset_client, Trigger.Request(),
+                                        "/gait_fsm/reset_fall")
         if action.show_help:
             _println(out, HELP)
         if action.message:
@@ -193,6 +219,10 @@ def run(node: TeleopNode, fd: int, out: TextIO, stop: threading.Event) -> None:
                 keys = decoder.flush()
             if not all(node.on_key(k, out) for k in keys):
                 break
+            with node.lock:
+                answers, node.answers = node.answers, []
+            for a in answers:
+                _println(out, f"[teleop] {a}")
             _status(node, out, force=bool(keys))
     finally:
         with node.lock:
