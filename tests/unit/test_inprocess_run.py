@@ -64,7 +64,10 @@ def test_events_reach_the_fsm_at_the_first_tick_at_or_after_t(monkeypatch) -> No
     assert all(c[2] == (0.0, 0.0, 0.0) for c in calls if c[0] < 1.0 - 1e-9)
     trot = [c[0] for c in calls if c[1] == "trot"]
     assert trot[0] == pytest.approx(0.5, abs=1e-12)
-    assert all(c[1] == "stand" for c in calls if c[0] < 0.5 - 1e-9)
+    # each request reaches the FSM once, when it changes (the node passes each /gait_request
+    # message once; the FSM keeps the last)
+    assert calls[0][1] == "stand" and len(trot) == 1
+    assert all(c[1] is None for c in calls[1:] if c[0] < 0.5 - 1e-9)
     assert [e["applied_at"] for e in r.run["events"]] == pytest.approx([0.5, 1.0])
 
 

@@ -270,7 +270,9 @@ def test_a_short_run_fires_a_when_event_at_the_tick_its_estimate_crossed(monkeyp
     assert ev[0]["applied_at"] == pytest.approx(t[k + 1])
     trot = [c[0] for c in calls if c[1] == "trot"]
     assert trot and trot[0] == pytest.approx(t[k + 1], abs=1e-9)
-    assert all(c[1] == "stand" for c in calls if c[0] < t[k + 1] - 1e-9)
+    # the FSM gets each request once (the first call: the initial stand)
+    assert calls[0][1] == "stand" and len(trot) == 1
+    assert all(c[1] is None for c in calls[1:] if c[0] < t[k + 1] - 1e-9)
     assert [u["index"] for u in r.run["unfired_events"]] == [2]
     assert r.judged["passed"] is True, r.judged                    # optional: still healthy
     required = [dict(u, optional=False) for u in r.run["unfired_events"]]

@@ -46,6 +46,8 @@ class LegKinematics:
         self.hip_positions = np.array(params.hip_positions, dtype=float)
         self.hip_positions.setflags(write=False)
         self.reach_tol = float(reach_tol)
+        self._stand_feet = np.array(params.stand_foot_positions, dtype=float)
+        self._crouch_leg_z = float(params.crouch_leg_z)
 
     # ------------------------------------------------------------------ forward
     def fk(self, leg: int | str, q: np.ndarray) -> np.ndarray:
@@ -159,6 +161,13 @@ class LegKinematics:
         if p.shape != (NUM_LEGS, 3):
             raise ValueError(f"ik_all: expected shape (4, 3), got {p.shape}")
         return np.concatenate([self.ik(i, p[i]) for i in range(NUM_LEGS)])
+
+    def crouch_q(self) -> np.ndarray:
+        """(12,) joint angles of the crouch: the stand's foot positions at the robot's
+        `crouch_leg_z` (the sim's crouched spawn and the VMC's fall behaviour)."""
+        feet = self._stand_feet.copy()
+        feet[:, 2] = self._crouch_leg_z
+        return self.ik_all(feet)
 
 
 def _check_batch(q: np.ndarray) -> None:

@@ -72,6 +72,19 @@
     auto_stand_delay: 1.0            # [s] chosen: at rest this long -> stand
     initial_request: "stand"         # stand | trot | flying_trot | auto
 
+    # --- fall detection (scalf_gait_fsm.fall_monitor), from the estimate and the contact
+    # flags; latched: the FSM stands, the VMC crouches and damps, until the operator calls
+    # /gait_fsm/reset_fall (std_srvs/Trigger)
+    fall_max_tilt: 0.9               # [rad] chosen: |roll| or |pitch| above (52 deg); the
+                                     # 30 deg slope pitches the torso up to about 0.6 rad
+    fall_min_height: 0.45            # [m] chosen: height above ground below (stand 0.81 m;
+                                     # the crouched spawn is 0.55 m of leg)
+    fall_unloaded_time: 0.5          # [s] chosen: no foot in contact longer (a planned
+                                     # flight t_sky is 0.109 s)
+    fall_max_speed: 10.0             # [m/s] chosen: an estimated speed above is a diverged
+                                     # estimator (top speed 4 m/s)
+    fall_confirm_time: 0.1           # [s] chosen: tilt, height and divergence held this long
+
     # --- terrain ahead: the downward range sensor of §2.3.4 (b), /terrain_range
     # (scalf_gait_fsm.terrain_ahead.TerrainAheadConfig). The geometry must match the sim's
     # model (scalf_sim.mjcf: site "range"; checked by tests/unit/test_terrain_ahead.py).

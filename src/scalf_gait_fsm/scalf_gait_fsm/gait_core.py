@@ -19,6 +19,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from scalf_gait_fsm.fall_monitor import FallInput, FallLimits, FallMonitor
+
 LEG_NAMES: tuple[str, ...] = ("rf", "lf", "rh", "lh")
 G1: tuple[int, int] = (1, 2)  # {LF, RH}
 G2: tuple[int, int] = (0, 3)  # {RF, LH}
@@ -149,6 +151,8 @@ class OdomState:
     inclination is the one under the feet only.
     feet_body is the (4, 3) foot positions in base_link from forward kinematics (None: not
     known); the planner uses it for the virtual slope and the lift-off positions.
+    height_above_ground is the estimator's torso height over the ground under it [m] (None:
+    not known); the fall monitor uses it.
     """
 
     position: Sequence[float] = (0.0, 0.0, 0.0)
@@ -158,6 +162,7 @@ class OdomState:
     terrain_inclination: float | None = None
     feet_body: Any = None
     terrain_ahead_known: bool = True
+    height_above_ground: float | None = None
 
     def rpy(self) -> tuple[float, float, float]:
         """(roll, pitch, yaw) [rad]."""
@@ -224,6 +229,12 @@ class GaitFsmConfig:
     auto_stand_speed: float = 0.02           # [m/s, rad/s] at or below: stand
     auto_stand_delay: float = 1.0            # [s] command at stand speed before stopping
     initial_request: str = "stand"           # stand | trot | flying_trot | auto
+    # fall detection (scalf_gait_fsm.fall_monitor): latched until reset_fall()
+    fall_max_tilt: float = 0.9               # [rad] |roll| or |pitch| above: fallen
+    fall_min_height: float = 0.45            # [m] height above ground below: fallen
+    fall_unloaded_time: float = 0.5          # [s] no foot in contact longer: fallen
+    fall_max_speed: float = 10.0             # [m/s] estimated speed above: diverged
+    fall_confirm_time: float = 0.1           # [s] tilt, height, divergence held this long
 
     @classmethod
     def from_mapping(cls, m: Mapping[str, Any]) -> GaitFsmConfig:
@@ -294,6 +305,10 @@ class GaitFsmConfig:
                 if getattr(self, f"{g}_{a}") < 0.0:
                     raise ValueError(f"GaitFsmConfig: {g}_{a} must be >= 0")
         _parse_request(self.initial_request)
+        try:
+            self.fall_limits().validate()
+        except ValueError as exc:
+            raise ValueError(f"GaitFsmConfig: {exc}") from None
         for gait in (Gait.TROT, Gait.FLYING_TROT):
             tm = self.timing(gait)  # raises ValueError with the reason
             if self.late_touchdown_wait >= tm.t_stand:
@@ -315,6 +330,11 @@ class GaitFsmConfig:
         """Eq. 1 timing of a gait (stand: the trot timing)."""
         H_p, H_to = self.heights(gait)
         return flight_timing(self.frequency(gait), H_p, H_to, self.gravity)
+
+    def fall_limits(self) -> FallLimits:
+        """The fall monitor's thresholds."""
+        return FallLimits(self.fall_max_tilt, self.fall_min_height, self.fall_unloaded_time,
+                          self.fall_max_speed, self.fall_confirm_time)
 
     def limits(self, gait: Gait) -> tuple[float, float, float, float]:
         """(vx_min, vx_max, vy_max, wz_max) of a gait; all 0 in stand."""
@@ -394,6 +414,8 @@ class GaitState:
     transition_target: Gait | None = None      # gait being switched to (= gait if none)
     events: tuple[str, ...] = ()               # leg and gait events of this step
     warnings: tuple[str, ...] = ()             # new warnings of this step (once per kind)
+    fallen: bool = False                       # a fall is latched (the gait is STAND)
+    fall_reason: str = ""                      # what detected it ("" when not fallen)
 
     @property
     def flight(self) -> bool:
@@ -486,6 +508,7 @@ class GaitFsm:
         self._slow_since: float | None = None
         self._last_t: float | None = None
         self._odom: OdomState | None = None
+        self._fall = FallMonitor(config.fall_limits())
 
     # ------------------------------------------------------------------ public
 
@@ -493,6 +516,21 @@ class GaitFsm:
     def gait(self) -> Gait:
         """Active gait."""
         return self._gait
+
+    @property
+    def fallen(self) -> bool:
+        """A fall is latched: the FSM stands and ignores gait requests until reset_fall()."""
+        return self._fall.latched
+
+    def reset_fall(self) -> str:
+        """The operator's explicit reset of a latched fall; the gait stays STAND until the
+        next request. Returns what it did, in one line."""
+        if not self._fall.latched:
+            return "no fall latched: nothing to reset"
+        why = self._fall.reason
+        self._fall.reset()
+        self._reason = f"fall reset by the operator (was: {why}): standing until a request"
+        return self._reason
 
     def step(self, t: float, dt: float, contacts4: Sequence[bool] | None,
              request: GaitRequest | int | str | None, cmd_vel3: Sequence[float] | None,
@@ -508,7 +546,14 @@ class GaitFsm:
             raise ValueError(f"GaitFsm.step: t must be finite, got {t}")
         warnings: list[str] = []
         events: list[str] = []
+        if self._fall.latched and request is not None:
+            self._warn("fallen_request", f"gait request {request!r} ignored: a fall is "
+                       "latched, reset it first (reported once)", warnings)
+            request = None
         self._read_inputs(contacts4, request, cmd_vel3, odom_state, warnings)
+        fell = self._fall.update(t, _fall_input(odom_state, self._contacts))
+        if fell:
+            self._on_fall(fell, events)
         self._monitor(t)
         desired, why = self._desired_gait(t)
         self._plan_transition(desired, why, events)
@@ -580,6 +625,17 @@ class GaitFsm:
                            " (reported once)", warnings)
         else:
             self._odom = None
+
+    def _on_fall(self, why: str, events: list[str]) -> None:
+        """A fall latched: stand at once (no transition), with the request reset to STAND."""
+        self._gait = Gait.STAND
+        self._trans = None
+        self._request = GaitRequest.STAND
+        for leg in self._legs:
+            leg.stance, leg.held = True, False
+        self._reset_monitor()
+        self._reason = f"fall: {why}"
+        events.append(self._reason)
 
     def _monitor(self, t: float) -> None:
         """Sliding window of attitude and velocity for the steady-trot test."""
@@ -1048,7 +1104,26 @@ class GaitFsm:
                                else self._reason),
             cmd_vel=(self._cmd_out[0], self._cmd_out[1], self._cmd_out[2]),
             events=tuple(events), warnings=tuple(warnings),
+            fallen=self._fall.latched, fall_reason=self._fall.reason,
         )
+
+
+def _fall_input(odom: OdomState | None, contacts: Sequence[bool]) -> FallInput | None:
+    """What the fall monitor judges: the estimate as given (a non-finite one is a
+    divergence, not 'no estimate'), or None without one."""
+    if odom is None:
+        return None
+    try:
+        vals = [float(v) for v in (*odom.orientation, *odom.lin_vel)]
+    except (TypeError, ValueError):
+        vals = [math.nan]
+    if all(math.isfinite(v) for v in vals):
+        roll, pitch, _ = odom.rpy()
+        speed = math.sqrt(sum(float(v) ** 2 for v in odom.lin_vel))
+    else:
+        roll = pitch = speed = math.nan
+    h = odom.height_above_ground
+    return FallInput(roll, pitch, None if h is None else float(h), speed, contacts)
 
 
 __all__ = [

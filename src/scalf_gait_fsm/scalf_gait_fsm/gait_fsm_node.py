@@ -12,7 +12,14 @@ the terrain inclination (ahead and under the feet) of the FSM's terrain conditio
 invalid readings are counted and reported once per kind. /gait_request and /cmd_vel are
 taken as the newest received; invalid values are rejected with one warning per kind (NaN,
 inf, unknown gait; the FSM keeps the last valid command). A command beyond every gait's
-limits is clamped with one warning.
+limits is clamped with one warning. A request is passed to the core once, when it arrives
+(the core keeps the last one).
+
+A fall (`scalf_gait_fsm.fall_monitor`, run by the core on the estimate's attitude, height
+above ground and speed, and the contact flags) is latched: the gait is STAND at once,
+/gait_state carries `fallen` and `fall_reason` (the VMC crouches and damps), gait requests
+are ignored, and an ERROR line says why. The `/gait_fsm/reset_fall` service
+(std_srvs/Trigger) clears it; the robot then stands until the next request.
 """
 
 from __future__ import annotations
@@ -23,6 +30,7 @@ from geometry_msgs.msg import Twist
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Range
+from std_srvs.srv import Trigger
 
 from scalf_description.ros_params import (
     LOCKSTEP_QOS, ConfigError, P, declare_all, declare_dataclass, load_robot,
@@ -62,7 +70,8 @@ def odom_state(ts: TorsoState, terrain: TerrainReading | None = None,
                      ang_vel=(float(w[0]), float(w[1]), float(w[2])),
                      terrain_inclination=terrain.inclination if terrain else None,
                      feet_body=feet_body,
-                     terrain_ahead_known=terrain.ahead_known if terrain else False)
+                     terrain_ahead_known=terrain.ahead_known if terrain else False,
+                     height_above_ground=float(ts.height_above_ground))
 
 
 def _fmt(cmd: tuple[float, float, float]) -> str:
@@ -85,6 +94,8 @@ def fill_gait_state(msg: GaitState, gs) -> GaitState:
     msg.transition_reason = str(gs.transition_reason)
     msg.cmd_vel.linear.x, msg.cmd_vel.linear.y = float(gs.cmd_vel[0]), float(gs.cmd_vel[1])
     msg.cmd_vel.angular.z = float(gs.cmd_vel[2])
+    msg.fallen = bool(gs.fallen)
+    msg.fall_reason = str(gs.fall_reason)
     return msg
 
 
@@ -127,7 +138,9 @@ class GaitFsmNode(Node):
         self.create_subscription(FootContacts, "/foot_contacts",
                                  lambda m: self._on(self.fc, m), LOCKSTEP_QOS)
         self.create_subscription(Range, "/terrain_range", self._on_range, RELIABLE)
+        self.create_service(Trigger, "/gait_fsm/reset_fall", self._on_reset_fall)
         self.warned: set[str] = set()
+        self.fallen = False
 
     def _warn_once(self, key: str, text: str) -> None:
         if key not in self.warned:
@@ -141,6 +154,14 @@ class GaitFsmNode(Node):
                             "rejected (STAND=0, TROT=1, FLYING_TROT=2, AUTO=3)")
             return
         self.request = req
+
+    def _on_reset_fall(self, _req: Trigger.Request, resp: Trigger.Response
+                       ) -> Trigger.Response:
+        was = self.core.fallen
+        resp.message = self.core.reset_fall()
+        resp.success = was
+        self.get_logger().warning(f"/gait_fsm/reset_fall: {resp.message}")
+        return resp
 
     def _on_cmd(self, msg: Twist) -> None:
         cmd = (msg.linear.x, msg.linear.y, msg.angular.z)
@@ -215,8 +236,15 @@ class GaitFsmNode(Node):
         t = ns * 1e-9
         gs = self.core.step(t, dt, tuple(bool(c) for c in fc.contact), self.request,
                             self.cmd, odom_state(odom, self._terrain(t, odom, rng)))
+        self.request = None  # passed once; the core keeps it
         for w in gs.warnings:
             self.get_logger().warning(w)
+        if gs.fallen != self.fallen:
+            self.fallen = gs.fallen
+            if gs.fallen:
+                self.get_logger().error(f"FALL detected at t = {t:.3f} s: {gs.fall_reason}; "
+                                        "standing, requests ignored until "
+                                        "/gait_fsm/reset_fall")
         # Log each transition or refusal once (its text carries live numbers).
         key = f"{int(gs.gait)}:{gs.transition_reason.split(':')[0]}"
         if gs.transition_reason and key != self.last_reason:

@@ -22,3 +22,5 @@ float64[4] gain_ramp               # 0 = swing gains, 1 = stance gains, linear r
 bool transition_in_progress        # a gait transition is running (§2.3.4) [-]
 string transition_reason           # why the last transition or refusal happened [-]
 geometry_msgs/Twist cmd_vel        # velocity command after clamping and rate limiting [m/s, rad/s]
+bool fallen                        # a fall is detected and latched (gait STAND; the VMC crouches and damps) until /gait_fsm/reset_fall [-]
+string fall_reason                 # what detected the fall, empty when not fallen [-]

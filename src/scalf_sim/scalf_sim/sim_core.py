@@ -187,9 +187,7 @@ class SimCore:
         if spawn == "stand":
             q = np.array(p.home_q, dtype=float)
         else:
-            feet = p.stand_foot_positions.copy()
-            feet[:, 2] = p.crouch_leg_z
-            q = self.kinematics.ik_all(feet)
+            q = self.kinematics.crouch_q()
         feet_body = self.kinematics.foot_in_body_all(q)
         z = p.foot_radius - float(np.min(feet_body[:, 2])) + self.spawn_drop
         d.qpos[self._root_q:self._root_q + 7] = (0.0, 0.0, z, 1.0, 0.0, 0.0, 0.0)

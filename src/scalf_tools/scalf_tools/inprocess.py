@@ -31,7 +31,7 @@ from scalf_estimator.estimator_core import (
 from scalf_sim.profile import SimProfile, load_profile
 from scalf_sim.sim_core import SimCore
 from scalf_vmc.bridge import (
-    StandSupervisor, torso_state_from_estimate, velocity_force_scale)
+    FallResponse, StandSupervisor, torso_state_from_estimate, velocity_force_scale)
 from scalf_vmc.interfaces import LegTargets, TorsoTargets
 from scalf_vmc.vmc_core import VmcCore, load_vmc_gains
 
@@ -81,6 +81,7 @@ class InProcessHarness:
         self.est = EstimatorCore(self.robot, load_estimator_config())
         self.vmc = VmcCore(self.robot, load_vmc_gains())
         self.supervisor = StandSupervisor(self.robot)
+        self.fall = FallResponse(self.supervisor, 1.0)   # the VMC node's standup_time
         self.debounce = ContactDebounce(3)
         self.tick_index = 0
         self.pushes: list[tuple[int, np.ndarray, float, np.ndarray]] = []
@@ -91,6 +92,8 @@ class InProcessHarness:
         # the gait_fsm node's converter of /terrain_range
         self.terrain_ahead = TerrainAhead.from_robot(load_terrain_ahead_config(), self.robot)
         self.request: str | None = None  # None: no gait FSM / planner in the loop (stand)
+        self._request_sent: str | None = None  # passed to the FSM once per change, as the
+        # node passes each /gait_request message once
         self.cmd_vel = (0.0, 0.0, 0.0)
         self.gait = None      # gait state of the previous tick
         self.targets = None   # leg targets of the previous tick
@@ -131,14 +134,18 @@ class InProcessHarness:
         out = self.est.update(t, dt, quat, gyro, acc, q, qd, contact, trust,
                               imu_stamp=t)
         rep = None
-        if out.ready:
+        fallen = bool(self.gait is not None and self.gait.fallen)
+        self.fall.update(fallen, q)
+        if self.fall.active:
+            tau = self.supervisor.crouch(q, qd)
+        elif out.ready and not self.supervisor.ramping:
             state = torso_state_from_estimate(out.position, out.quat_wxyz, out.velocity_body,
                                               out.angular_velocity_body,
                                               out.height_above_ground, out.terrain_pitch)
             stance, legs, torso = self._vmc_gait_inputs()
             tau, rep = self.vmc.compute(state, q, qd, stance, legs, torso, dt)
         else:
-            tau = self.supervisor.hold(q, qd)
+            tau = self.supervisor.hold(q, qd, dt)
         terrain = None  # the FSM's terrain reading (scalf_gait_fsm.terrain_ahead)
         if self.request is not None and out.ready:
             # the reading as the sim node publishes it: not finite -> inf, and float32
@@ -151,9 +158,12 @@ class InProcessHarness:
                              lin_vel=tuple(out.velocity_body),
                              ang_vel=tuple(out.angular_velocity_body),
                              terrain_inclination=terrain.inclination,
-                             terrain_ahead_known=terrain.ahead_known)
+                             terrain_ahead_known=terrain.ahead_known,
+                             height_above_ground=float(out.height_above_ground))
+            request = None if self.request == self._request_sent else self.request
+            self._request_sent = self.request
             self.gait = self.fsm.step(t, dt, tuple(bool(c) for c in contacts.contact),
-                                      self.request, self.cmd_vel, odom)
+                                      request, self.cmd_vel, odom)
             odom.feet_body = self.kin.foot_in_body_all(q)
             self.targets = self.planner.step(self.gait, odom)
         for when, force, duration, torque in [p for p in self.pushes if p[0] <= t_ns]:

@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 
+from scalf_description.kinematics import LegKinematics
 from scalf_description.params import RobotParams
 from scalf_vmc.interfaces import TorsoState
 from scalf_vmc.leg_control import clamp_torques
@@ -59,10 +60,14 @@ class StandSupervisor:
     `start_ramp` turns it into a stand-up: the PD set-point moves from the current joint
     angles to the home pose along a cosine over `duration`: a step to the home pose from
     the folded legs of a collapsed robot throws the torso up (docs/architecture.md §3).
+    `crouch` is the fall behaviour: a soft PD toward the crouch pose, mostly damping.
     """
 
-    def __init__(self, robot: RobotParams, kp: float = 3000.0, kd: float = 80.0) -> None:
+    def __init__(self, robot: RobotParams, kp: float = 3000.0, kd: float = 80.0,
+                 crouch_kp: float = 300.0, crouch_kd: float = 150.0) -> None:
         self.home = np.array(robot.home_q, dtype=float)
+        self.crouch_pose = LegKinematics(robot).crouch_q()
+        self.crouch_kp, self.crouch_kd = crouch_kp, crouch_kd
         self.limits = np.array(robot.torque_limits, dtype=float)
         self.kp, self.kd = kp, kd
         self._tau = np.zeros(12)
@@ -85,6 +90,15 @@ class StandSupervisor:
         """End a running ramp (the set-point is the home pose again)."""
         self._duration = self._elapsed = 0.0
 
+    def crouch(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """Fall behaviour: soft PD toward the crouch pose plus damping, clamped; ends a
+        running stand-up ramp."""
+        self.stop_ramp()
+        tau = self.crouch_kp * (self.crouch_pose - np.asarray(q)) - \
+            self.crouch_kd * np.asarray(qd)
+        clamp_torques(tau, self.limits, self._clamped)
+        return tau
+
     def hold(self, q: np.ndarray, qd: np.ndarray, dt: float = 0.0) -> np.ndarray:
         """PD torques toward the home pose (or the ramp's set-point), clamped to the torque
         limits; `dt` [s] advances a running ramp."""
@@ -97,3 +111,24 @@ class StandSupervisor:
         self._tau -= self.kd * np.asarray(qd)
         clamp_torques(self._tau, self.limits, self._clamped)
         return self._tau.copy()
+
+
+class FallResponse:
+    """The VMC's answer to the gait FSM's fall latch, tick by tick (node and harness): while
+    fallen the supervisor's crouch; when the latch clears, a stand-up ramp over
+    `standup_time` from the current pose."""
+
+    def __init__(self, supervisor: StandSupervisor, standup_time: float) -> None:
+        self.supervisor = supervisor
+        self.standup_time = float(standup_time)
+        self.active = False
+
+    def update(self, fallen: bool, q: np.ndarray) -> str:
+        """Feed this tick's fallen flag; 'fell' or 'reset' on a change, else ''."""
+        if fallen == self.active:
+            return ""
+        self.active = fallen
+        if fallen:
+            return "fell"
+        self.supervisor.start_ramp(q, self.standup_time)
+        return "reset"

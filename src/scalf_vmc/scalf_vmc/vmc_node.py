@@ -32,6 +32,11 @@ stands up with the joint PD, its set-point ramped from the current pose to the s
 `standup_time` (sim), then holds a four-foot stand with the QP until /gait_state reports
 STAND: a restarted controller never starts walking on its own.
 
+A fall (/gait_state `fallen`, latched by the gait FSM until its reset service) is answered
+with the fall behaviour: a soft joint PD toward the crouch pose with damping (`fall_kp`,
+`fall_kd`), said once. After the reset the VMC stands up with the joint PD over
+`standup_time`, as after a restart.
+
 Test hook: `test_qp_fail_ticks` > 0 treats that many QP solves from sim time
 `test_qp_fail_at` as failed (`ForceDistributionQP.fail_next`), to exercise the fallback.
 """
@@ -52,7 +57,7 @@ from scalf_description.ros_params import (
     load_ros_params_section, robot_params_param, run_node, share_file, spin_events, stamp_to_ns)
 from scalf_msgs.msg import ForceDistribution, GaitState, LegTargets as LegTargetsMsg, TorsoState
 from scalf_vmc.bridge import (
-    StandSupervisor, torso_state_from_estimate, velocity_force_scale)
+    FallResponse, StandSupervisor, torso_state_from_estimate, velocity_force_scale)
 from scalf_vmc.interfaces import LegTargets, TorsoTargets, rp_matrix
 from scalf_vmc.vmc_core import VmcCore, vmc_gains_from_dict
 
@@ -82,6 +87,9 @@ NODE_PARAMS = [
     P("start_wait", 3.0, "longest wall wait for that [s]", 0.0, 60.0),
     P("standup_time", 1.0, "joint PD stand-up ramp from the current pose [s, sim]", 0.0,
       10.0),
+    P("fall_kp", 300.0, "fall behaviour: soft joint PD toward the crouch pose [N m/rad]",
+      0.0, 1.0e5),
+    P("fall_kd", 150.0, "fall behaviour: joint damping [N m s/rad]", 0.0, 1.0e4),
     P("test_qp_fail_at", 0.0, "TEST HOOK: sim time of the first forced QP failure [s]", 0.0,
       1.0e6, read_only=True),
     P("test_qp_fail_ticks", 0, "TEST HOOK: QP solves treated as failed, 0 = off [-]", 0,
@@ -105,7 +113,9 @@ class VmcNode(Node):
             self.core = VmcCore(robot, vmc_gains_from_dict(gains_dict, "vmc parameters"))
         except ValueError as exc:
             raise ConfigError(str(exc)) from None
-        self.supervisor = StandSupervisor(robot, self.p["prestart_kp"], self.p["prestart_kd"])
+        self.supervisor = StandSupervisor(robot, self.p["prestart_kp"], self.p["prestart_kd"],
+                                          self.p["fall_kp"], self.p["fall_kd"])
+        self.fall = FallResponse(self.supervisor, self.p["standup_time"])
         self.period_ns = int(round(1e9 / self.p["control_rate"]))
         self.idx: np.ndarray | None = None
         self.names: list[str] = []
@@ -442,7 +452,18 @@ class VmcNode(Node):
             self.core.qp.fail_next(self.p["test_qp_fail_ticks"])
             self.get_logger().warning(
                 f"TEST HOOK: the next {self.p['test_qp_fail_ticks']} QP solves fail")
-        if not ts.ready or self.supervisor.ramping:
+        self._pick_gait_inputs(ns)
+        edge = self.fall.update(bool(self.gait is not None and self.gait.fallen and not
+                                     self._stale("/gait_state", self.gait, ns)), q)
+        if edge == "fell":
+            self.get_logger().error(f"/gait_state reports a fall ({self.gait.fall_reason}): "
+                                    "crouching and damping until it is reset")
+        elif edge == "reset":
+            self.get_logger().warning(f"the fall was reset: standing up over "
+                                      f"{self.p['standup_time']} s with the joint PD")
+        if self.fall.active:
+            tau = self.supervisor.crouch(q, qd)
+        elif not ts.ready or self.supervisor.ramping:
             tau = self.supervisor.hold(q, qd, dt)
         else:
             o, v = ts.orientation, ts.velocity_body

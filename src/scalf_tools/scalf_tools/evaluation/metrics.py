@@ -142,6 +142,15 @@ def metric_falls(run: RunData, height: float = FALL_HEIGHT,
             "criteria": fall_criteria(height, angle_deg)}, ""
 
 
+def metric_falls_detected(run: RunData) -> tuple[Any, str]:
+    """Falls the gait FSM detected and latched (/gait_state `fallen`), by its own estimate;
+    `falls` is the ground-truth judgement."""
+    if run.fall_detections is None:
+        return None, "no /gait_state in the bag"
+    return {"source": "/gait_state", "count": len(run.fall_detections),
+            "events": run.fall_detections}, ""
+
+
 def metric_flight(run: RunData, threshold: float = FLIGHT_THRESHOLD) -> tuple[Any, str]:
     """Flight phases from the foot normal forces."""
     if run.contacts_fz is None or len(run.contacts_fz) == 0:
@@ -260,6 +269,7 @@ METRICS: dict[str, Callable[..., tuple[Any, str]]] = {
     "velocity_tracking": metric_velocity_tracking,
     "attitude": metric_attitude,
     "falls": metric_falls,
+    "falls_detected": metric_falls_detected,
     "flight_phases": metric_flight,
     "estimator_error": metric_estimator,
     "qp_solve_time": metric_qp,

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import struct
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -90,12 +90,25 @@ class RunData:
     est: Pose | None = None
     refs: dict[str, Step] = field(default_factory=dict)     # velocity references
     gait: Step | None = None
+    fall_detections: list[dict[str, Any]] | None = None     # the FSM's latched falls
     contacts_t: np.ndarray | None = None
     contacts_fz: np.ndarray | None = None                   # (N, 4) [N]
     contacts_flag: np.ndarray | None = None                 # (N, 4) bool
     fd: dict[str, np.ndarray] | None = None
     pub_times: dict[str, dict[int, list[int]]] = field(default_factory=dict)
     wall_publish_times: bool = False
+
+
+def fall_detections(t: Sequence[float], fallen: Sequence[bool],
+                    reasons: Sequence[str]) -> list[dict[str, Any]]:
+    """The gait FSM's falls: each rise of /gait_state `fallen`, with its time and reason
+    (bags recorded before the field existed have none)."""
+    out, before = [], False
+    for ti, f, why in zip(t, fallen, reasons):
+        if f and not before:
+            out.append({"t": float(ti), "reason": why})
+        before = f
+    return out
 
 
 def _unique_by_stamp(items: list[tuple[int, Any]]) -> list[tuple[int, Any]]:
@@ -146,6 +159,9 @@ def load_run(bag: Bag, latency_topics: tuple[str, ...] = (
         run.refs["/gait_state.cmd_vel"] = Step("/gait_state.cmd_vel", t, np.array(
             [[o.cmd_vel.linear.x, o.cmd_vel.linear.y, o.cmd_vel.angular.z] for _, o in rows]))
         run.gait = Step("/gait_state", t, np.array([[o.gait] for _, o in rows], dtype=float))
+        run.fall_detections = fall_detections(
+            t, [bool(getattr(o, "fallen", False)) for _, o in rows],
+            [str(getattr(o, "fall_reason", "")) for _, o in rows])
     if topics.get("/leg_targets"):
         rows = _unique_by_stamp([(_stamp(o), o) for o in
                                  (bag.deserialize(m) for m in bag.messages(["/leg_targets"]))])

@@ -14,7 +14,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from scalf_tools.evaluation.run_data import Pose, RunData, Step
+from scalf_tools.evaluation.run_data import Pose, RunData, Step, fall_detections
 
 
 def ground_truth_pose(logs: Sequence[Any]) -> Pose:
@@ -42,6 +42,8 @@ def run_data_from_logs(logs: Sequence[Any], events: Sequence[dict[str, Any]] = (
     if gait:
         t = np.array([g[0] for g in gait])
         run.gait = Step("/gait_state", t, np.array([[int(g[1].gait)] for g in gait], float))
+        run.fall_detections = fall_detections(t, [g[1].fallen for g in gait],
+                                              [g[1].fall_reason for g in gait])
         run.refs["/gait_state.cmd_vel"] = Step("/gait_state.cmd_vel", t, np.array(
             [list(g[1].cmd_vel) for g in gait], float))
         run.topics["/gait_state"] = len(gait)
