@@ -9,7 +9,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from scipy.spatial.transform import Rotation
 
 from harness import wait_for
-from scalf_msgs.msg import GaitRequest
+from scalf_msgs.msg import GaitRequest, GaitState
 
 QOS = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)  # a slow probe loses nothing
 NODES = (("scalf_sim", "sim"), ("scalf_estimator", "estimator"), ("scalf_vmc", "vmc"),
@@ -113,3 +113,32 @@ def estimator_errors(probe, t0: float, t1: float) -> tuple[float, float]:
     dv = np.array([(world_vel(gt[k]) - world_vel(est[k]))[:2] for k in keys])
     dz = np.array([gt[k].pose.pose.position.z - ts[k].height_above_ground for k in keys])
     return float(np.sqrt(np.mean(np.sum(dv ** 2, axis=1)))), float(np.abs(dz).max())
+
+
+def trot(op: Operator, probe, vx: float = 0.0, timeout: float = 120.0) -> float:
+    """Request a trot at vx; wait until /gait_state (subscribed by the caller) trots at it.
+    Returns that sim time: the FSM's start-up is wall time, the test's timeline sim time."""
+    op.gait(GaitRequest.TROT)
+    wait_for(lambda: op.cmd_pub.get_subscription_count() > 0, 30.0, "the FSM's /cmd_vel")
+    op.cmd(vx)
+
+    def trotting() -> bool:
+        m = probe.last("/gait_state")
+        return m is not None and m.gait == GaitState.TROT and m.cmd_vel.linear.x >= vx - 1e-9
+    wait_for(trotting, timeout, f"a trot at {vx} m/s")
+    return op.clock()
+
+
+def start_graph(graph, probe, sim: dict | None = None, vmc: dict | None = None) -> None:
+    """The full graph (lockstep), extra parameters for the sim and the VMC. The sim first,
+    until the probe has its tick 0 (re-sent until the first command), then the estimator,
+    FSM and planner, and the VMC, whose first command starts the run, once the probe sees
+    their publishers: the probe records the run from its first tick."""
+    graph.start("scalf_sim", "sim", params={"command_timeout": 2.0, **(sim or {})})
+    wait_for(lambda: probe.count("/ground_truth/odom") > 0, 60.0, "tick 0 at the probe")
+    for pkg, exe in NODES[1:]:
+        if exe != "vmc":
+            graph.start(pkg, exe)
+    wait_for(lambda: all(probe.node.count_publishers(t) for t in (
+        "/torso_state", "/gait_state", "/leg_targets")), 60.0, "the estimator, FSM, planner")
+    graph.start("scalf_vmc", "vmc", params=vmc or None)

@@ -20,7 +20,8 @@ import pytest
 from geometry_msgs.msg import Twist, WrenchStamped
 from sensor_msgs.msg import Imu
 
-from graph_helpers import NODES, QOS, Operator, ns_of, wait_for_gait_nodes
+from graph_helpers import (
+    QOS, Operator, ns_of, start_graph, trot, wait_for_gait_nodes)
 from harness import ROOT, wait_for
 from scalf_msgs.msg import (
     FootContacts, ForceDistribution, GaitRequest, GaitState, LegTargets, TorsoState)
@@ -51,35 +52,6 @@ def _assert_up(op: Operator, t0: float, t1: float, max_tilt_deg: float = 10.0) -
     assert tilt < max_tilt_deg, f"the torso tilted {tilt:.1f} deg"
 
 
-def _trot(op: Operator, probe, vx: float = 0.0, timeout: float = 120.0) -> float:
-    """Request a trot at vx; wait until /gait_state (subscribed by the caller) trots at it.
-    Returns that sim time: the FSM's start-up is wall time, the test's timeline sim time."""
-    op.gait(GaitRequest.TROT)
-    wait_for(lambda: op.cmd_pub.get_subscription_count() > 0, 30.0, "the FSM's /cmd_vel")
-    op.cmd(vx)
-
-    def trotting() -> bool:
-        m = probe.last("/gait_state")
-        return m is not None and m.gait == GaitState.TROT and m.cmd_vel.linear.x >= vx - 1e-9
-    wait_for(trotting, timeout, f"a trot at {vx} m/s")
-    return op.clock()
-
-
-def _start_graph(graph, probe, sim: dict | None = None, vmc: dict | None = None) -> None:
-    """The full graph (lockstep), extra parameters for the sim and the VMC. The sim first,
-    until the probe has its tick 0 (re-sent until the first command), then the estimator,
-    FSM and planner, and the VMC, whose first command starts the run, once the probe sees
-    their publishers: the probe records the run from its first tick."""
-    graph.start("scalf_sim", "sim", params={"command_timeout": 2.0, **(sim or {})})
-    wait_for(lambda: probe.count("/ground_truth/odom") > 0, 60.0, "tick 0 at the probe")
-    for pkg, exe in NODES[1:]:
-        if exe != "vmc":
-            graph.start(pkg, exe)
-    wait_for(lambda: all(probe.node.count_publishers(t) for t in (
-        "/torso_state", "/gait_state", "/leg_targets")), 60.0, "the estimator, FSM, planner")
-    graph.start("scalf_vmc", "vmc", params=vmc or None)
-
-
 def _twist(vx: float, vy: float, wz: float) -> Twist:
     m = Twist()
     m.linear.x, m.linear.y, m.angular.z = vx, vy, wz
@@ -92,10 +64,10 @@ def test_bad_commands_are_rejected_once_and_the_trot_goes_on(graph, probe) -> No
     on, the robot stays up, the limited command stays within the trot limits."""
     op = Operator(probe)
     probe.subscribe("/gait_state", GaitState, QOS)
-    _start_graph(graph, probe)
+    start_graph(graph, probe)
     dist = probe.node.create_publisher(WrenchStamped, "/disturbance", QOS)
     op.wait_until(0.3, 90.0)
-    t0 = _trot(op, probe)
+    t0 = trot(op, probe)
     fsm, sim = _child(graph, "gait_fsm"), _child(graph, "sim")
     nan, inf = math.nan, math.inf
     for _ in range(2):
@@ -217,9 +189,9 @@ def test_vmc_sigkill_damps_records_and_restarts_to_a_stand(graph, probe, tmp_pat
         "output": str(tmp_path / "bag"), "flush_period": 0.2,
         "regex": "^/(clock|joint_commands|ground_truth/odom|gait_state)$"})
     wait_for(lambda: "recording to" in rec.log(), 30.0, "the recorder")
-    _start_graph(graph, probe, {"command_timeout": 0.5})
+    start_graph(graph, probe, {"command_timeout": 0.5})
     op.wait_until(0.3, 90.0)
-    op.wait_until(_trot(op, probe) + 1.0)
+    op.wait_until(trot(op, probe) + 1.0)
     sim = _child(graph, "sim")
     t_kill = op.clock()
     wall_kill = time.time()  # the clock of the nodes' log stamps
@@ -298,9 +270,9 @@ def test_dead_input_node_makes_the_vmc_stand(graph, probe, victim: str) -> None:
                        ("/force_distribution", ForceDistribution),
                        ("/foot_contacts", FootContacts)):
         probe.subscribe(topic, typ, QOS)
-    _start_graph(graph, probe)
+    start_graph(graph, probe)
     op.wait_until(0.3, 90.0)
-    op.wait_until(_trot(op, probe, 0.5) + 0.8)
+    op.wait_until(trot(op, probe, 0.5) + 0.8)
     t_kill = op.clock()
     _kill(_child(graph, victim))
     vmc, sim = _child(graph, "vmc"), _child(graph, "sim")
@@ -354,9 +326,9 @@ def test_qp_failures_use_the_fallback_and_the_trot_goes_on(graph, probe) -> None
     op = Operator(probe)
     probe.subscribe("/force_distribution", ForceDistribution, QOS)
     probe.subscribe("/gait_state", GaitState, QOS, keep=5)
-    _start_graph(graph, probe, vmc={"test_qp_fail_at": fail_at, "test_qp_fail_ticks": n})
+    start_graph(graph, probe, vmc={"test_qp_fail_at": fail_at, "test_qp_fail_ticks": n})
     op.wait_until(0.3, 90.0)
-    t_trot = _trot(op, probe)
+    t_trot = trot(op, probe)
     assert t_trot < fail_at - 0.5, "trotting before the failures (the FSM started late)"
     t_end = fail_at + 1.5
     op.wait_until(t_end)
@@ -397,9 +369,9 @@ def test_sensor_faults_are_flagged_and_the_trot_goes_on(graph, probe, fault: str
     probe.subscribe("/gait_state", GaitState, QOS, keep=5)
     probe.subscribe("/imu", Imu, QOS)
     probe.subscribe("/foot_contacts", FootContacts, QOS)
-    _start_graph(graph, probe, sim={"fault_start": 1.0, **SENSOR_FAULTS[fault]})
+    start_graph(graph, probe, sim={"fault_start": 1.0, **SENSOR_FAULTS[fault]})
     op.wait_until(0.3, 90.0)
-    t_end = max(3.5, _trot(op, probe, 0.3) + 2.0)
+    t_end = max(3.5, trot(op, probe, 0.3) + 2.0)
     op.wait_until(t_end)
     ts = {ns_of(m): m.faults for m in probe.snapshot("/torso_state") if ns_of(m) <= t_end * 1e9}
 
@@ -533,7 +505,7 @@ def test_graph_is_local_and_isolated_by_domain(graph, probe, domain_id: int) -> 
 HOG = "import time\nend = time.monotonic() + {s}\nwhile time.monotonic() < end:\n    pass\n"
 
 
-def _lockstep_trot(graph, probe, t_end: float) -> tuple[np.ndarray, float]:
+def _locksteptrot(graph, probe, t_end: float) -> tuple[np.ndarray, float]:
     """Trot from the start (FSM initial_request trot) with a push stamped 1.5 s, every tick
     up to t_end: (ticks, 14) ground truth (stamp, position, quaternion, body twist), wall
     time. The sim waits at tick 0 (re-sending it) until the VMC, started last once every
@@ -591,7 +563,7 @@ def test_cpu_hog_gives_the_same_lockstep_trajectory(graph, probe, tmp_path: Path
         return any("waited input_wait" in c.log() for c in g.children
                    if c.name.startswith("vmc"))
 
-    a, wall_a = _lockstep_trot(graph, probe, t_end)
+    a, wall_a = _locksteptrot(graph, probe, t_end)
     assert not timed_out(graph), "a gait input lagged past input_wait in the idle run"
     # The idle graph goes on stepping flat out once the probe stops waiting: stop it, so the
     # hogged run shares the machine with the hog alone (with both, a woken node waited up to
@@ -606,7 +578,7 @@ def test_cpu_hog_gives_the_same_lockstep_trajectory(graph, probe, tmp_path: Path
         g2 = Graph(domain_id=next_domain_id(), log_dir=tmp_path / "hogged")
         p2 = Probe(g2.domain_id)
         try:
-            b, wall_b = _lockstep_trot(g2, p2, t_end)
+            b, wall_b = _locksteptrot(g2, p2, t_end)
         finally:
             p2.close()
             problems = g2.stop()

@@ -118,7 +118,7 @@ def summary_tables(metrics: dict[str, Any], checks: list[Any],
     line per `when` event that never fired (with checks; the health line names them)."""
     lines = [segment_table(metrics),
              check_table(checks) if checks else health_line(health or {})]
-    detected = (metrics.get("metrics") or {}).get("falls_detected")
+    detected = metrics.get("falls_detected")
     if detected is not None:
         lines.append(f"falls detected by the gait FSM: {detected['count']}" + "".join(
             f"; at {e['t']:.2f} s: {e['reason']}" for e in detected["events"]))
