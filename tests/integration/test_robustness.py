@@ -21,7 +21,7 @@ from geometry_msgs.msg import Twist, WrenchStamped
 from sensor_msgs.msg import Imu
 
 from graph_helpers import (
-    QOS, Operator, ns_of, start_graph, trot, wait_for_gait_nodes)
+    NODES, QOS, Operator, ns_of, start_graph, trot, wait_for_gait_nodes)
 from harness import ROOT, wait_for
 from scalf_msgs.msg import (
     FootContacts, ForceDistribution, GaitRequest, GaitState, LegTargets, TorsoState)
@@ -264,7 +264,8 @@ def test_dead_input_node_makes_the_vmc_stand(graph, probe, victim: str) -> None:
     """SIGKILL of the gait FSM, the planner or the estimator during a 0.5 m/s trot: the VMC
     notices (stale /gait_state or /leg_targets by their stamps against sim time; no
     /torso_state for torso_state_wait) and stands on four feet; the sim keeps getting
-    commands (no damping) and the robot stops walking."""
+    commands (no damping) and the robot stops walking. Then the node is restarted: the VMC
+    follows it again (a restarted FSM begins in STAND) and a new trot request walks."""
     op = Operator(probe)
     for topic, typ in (("/gait_state", GaitState), ("/leg_targets", LegTargets),
                        ("/force_distribution", ForceDistribution),
@@ -316,6 +317,26 @@ def test_dead_input_node_makes_the_vmc_stand(graph, probe, victim: str) -> None:
         print(f"  last {victim} input {last * 1e-9:.3f} s, four-foot QP from "
               f"{stand_from * 1e-9:.3f} s")
         assert stand_from - last <= 0.1e9 + 4_000_000
+    # Restart mid-run: the VMC follows the new node, and a new trot request walks again.
+    pkg = dict((exe, pkg) for pkg, exe in NODES)[victim]
+    new = graph.start(pkg, victim, name=f"{victim}_restarted")
+    back = {"gait_fsm": "/gait_state is current again", "planner": "/leg_targets is current "
+            "again", "estimator": "/torso_state is back: leaving the joint PD stand"}
+    wait_for(lambda: back[victim] in vmc.log(), 120.0, f"the VMC to follow the new {victim}")
+    t_back = op.clock()
+    if victim == "gait_fsm":
+        first = min((m for m in probe.snapshot("/gait_state") if ns_of(m) > t_end * 1e9),
+                    key=ns_of)
+        assert first.gait == GaitState.STAND, "a restarted FSM begins in STAND"
+    t_walk = trot(op, probe, 0.5)
+    op.wait_until(t_walk + 2.0)
+    w = op.window(t_walk + 1.0, t_walk + 2.0)
+    v = float(np.linalg.norm(w["pos"][-1, :2] - w["pos"][0, :2]))
+    print(f"  {victim} restarted: the VMC followed it at {t_back:.2f} s; trot requested, "
+          f"{v:.2f} m/s over [{t_walk + 1.0:.1f}, {t_walk + 2.0:.1f}] s")
+    assert v > 0.3, "walking again after the restart"
+    _assert_up(op, t_kill - 1.0, t_walk + 2.0)
+    assert new.proc.poll() is None
 
 
 def test_qp_failures_use_the_fallback_and_the_trot_goes_on(graph, probe) -> None:
