@@ -70,14 +70,21 @@ def test_a_fall_is_detected_latched_damped_recorded_and_reset(graph, probe, tmp_
     fut = client.call_async(Trigger.Request())
     wait_for(fut.done, 30.0, "the reset answer")
     assert fut.result().success and "fall reset by the operator" in fut.result().message
-    wait_for(lambda: "the fall was reset: standing up" in vmc.log(), 30.0, "the VMC stand-up")
+    wait_for(lambda: "the fall was reset at t = " in vmc.log(), 30.0, "the VMC stand-up")
     # The robot still lies on its back: the reset clears the latch, and the monitor latches
     # again after fall_confirm_time.
     wait_for(lambda: fsm.log().count("FALL detected") == 2, 60.0, "the fall detected again")
-    states = [(ns_of(g) * 1e-9, g.fallen) for g in probe.snapshot("/gait_state")]
-    cleared = [t for t, f in states if t > t_fall + 0.01 and not f]
-    assert cleared, "fallen was cleared by the reset"
-    refell = min(t for t, f in states if f and t > cleared[0])
+
+    def states() -> list[tuple[float, bool]]:
+        return [(ns_of(g) * 1e-9, g.fallen) for g in probe.snapshot("/gait_state")
+                if ns_of(g) > (t_fall + 0.01) * 1e9]
+
+    def relatched() -> bool:  # the probe sees the cleared ticks and the new latch
+        cleared = [t for t, f in states() if not f]
+        return bool(cleared) and any(f and t > cleared[0] for t, f in states())
+    wait_for(relatched, 60.0, "the probe to see fallen cleared and latched again")
+    cleared = [t for t, f in states() if not f]
+    refell = min(t for t, f in states() if f and t > cleared[0])
     print(f"reset requested at about {t_reset:.2f} s; cleared {cleared[0]:.3f}-"
           f"{cleared[-1]:.3f} s; latched again at {refell:.3f} s")
     assert refell - cleared[0] < 0.2, "latched again within the confirm time (+ slack)"

@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 from geometry_msgs.msg import Twist, WrenchStamped
 from sensor_msgs.msg import Imu
+from std_srvs.srv import Trigger
 
 from graph_helpers import (
     NODES, QOS, Operator, ns_of, start_graph, trot, wait_for_gait_nodes)
@@ -178,9 +179,10 @@ def _kill(child) -> None:
 
 def test_vmc_sigkill_damps_records_and_restarts_to_a_stand(graph, probe, tmp_path) -> None:
     """SIGKILL of the VMC during trot: the sim damps within its command timeout, says why
-    and keeps publishing; the recorder keeps recording and its bag reads; a restarted VMC
-    stands the collapsed robot up and holds a stand (the FSM still says trot) until the
-    FSM reports STAND."""
+    and keeps publishing; the robot collapses and the FSM latches that as a fall (height);
+    the recorder keeps recording and its bag reads; a restarted VMC crouches while the fall
+    is latched, and after the operator's reset stands the collapsed robot up and holds a
+    four-foot stand (the FSM stands after a fall)."""
     op = Operator(probe)
     probe.subscribe("/foot_contacts", FootContacts, QOS, keep=50)
     probe.subscribe("/force_distribution", ForceDistribution, QOS, keep=50)
@@ -197,6 +199,7 @@ def test_vmc_sigkill_damps_records_and_restarts_to_a_stand(graph, probe, tmp_pat
     wall_kill = time.time()  # the clock of the nodes' log stamps
     _kill(_child(graph, "vmc"))
     wait_for(lambda: "applying joint damping" in sim.log(), 10.0, "the sim to damp")
+    fsm = _child(graph, "gait_fsm")
     # When the sim damped, by its own log stamp: the test's polling adds nothing to it.
     m = re.search(r"\[ERROR\] \[(\d+\.\d+)\] \[sim\]: no /joint_commands for 0.50 s "
                   r"\(wall\): applying joint damping", sim.log())
@@ -211,6 +214,7 @@ def test_vmc_sigkill_damps_records_and_restarts_to_a_stand(graph, probe, tmp_pat
     print(f"damped: torso z {w['pos'][0, 2]:.3f} -> {w['pos'][-1, 2]:.3f} m")
     assert w["pos"][-1, 2] < 0.5, "the damped robot sank (no controller)"
     assert np.all(np.diff(w["t"]) > 0) and len(w["t"]) > 0.95 * (w["t"][-1] - t_kill) * 500
+    wait_for(lambda: "FALL detected" in fsm.log(), 60.0, "the FSM to latch the collapse")
     t_restart = op.clock()  # no command may carry a stamp between the kill and this
     vmc2 = graph.start("scalf_vmc", "vmc", name="vmc_restarted")
     wait_for(lambda: "commands are back" in sim.log(), 60.0, "the sim to resume lockstep")
@@ -221,6 +225,20 @@ def test_vmc_sigkill_damps_records_and_restarts_to_a_stand(graph, probe, tmp_pat
     t_back = float(m.group(1))
     assert t_back > t_kill, "the resume came after the kill"
     assert "joined a running graph" in vmc2.log()
+    # The collapsed robot is a fall (the FSM latched it while the VMC was dead): the new VMC
+    # crouches until the operator resets it, then stands up.
+    m = re.search(r"FALL detected at t = (\d+\.\d+) s: (height above ground [^;]*)",
+                  fsm.log())
+    assert m and t_kill < float(m.group(1)) < t_back, fsm.log()   # t_back: the resume
+    wait_for(lambda: "reports a fall (height above ground" in vmc2.log(), 60.0,
+             "the restarted VMC to crouch")
+    client = probe.node.create_client(Trigger, "/gait_fsm/reset_fall")
+    wait_for(client.service_is_ready, 30.0, "the reset service")
+    fut = client.call_async(Trigger.Request())
+    wait_for(fut.done, 30.0, "the reset answer")
+    assert fut.result().success, fut.result().message
+    wait_for(lambda: "the fall was reset at t = " in vmc2.log(), 60.0, "the stand-up")
+    t_back = float(re.search(r"the fall was reset at t = (\d+\.\d+) s", vmc2.log()).group(1))
     op.wait_until(t_back + 2.0)
     w = op.window(t_back + 1.5, t_back + 2.0)
     z, v_xy = w["pos"][:, 2], np.linalg.norm(w["vel"][:, :2], axis=1)
@@ -230,8 +248,7 @@ def test_vmc_sigkill_damps_records_and_restarts_to_a_stand(graph, probe, tmp_pat
           f"{v_xy.max():.3f} m/s, four feet down {sum(contacts)}/50, QP stance {set(stance)}")
     assert abs(z.mean() - 0.81) < 0.03 and z.max() - z.min() < 0.01, "standing still"
     assert v_xy.max() < 0.1 and all(contacts) and set(stance) == {4}, "a stand, not a trot"
-    assert probe.last("/gait_state").gait == GaitState.TROT, "the FSM still trots"
-    op.gait(GaitRequest.STAND)
+    assert probe.last("/gait_state").gait == GaitState.STAND, "the FSM stands after a fall"
     wait_for(lambda: "reports STAND: following the gait" in vmc2.log(), 60.0,
              "the restarted VMC to follow the FSM's STAND")
     graph.stop_child(rec, signal.SIGINT, timeout=20.0)
@@ -279,7 +296,7 @@ def test_dead_input_node_makes_the_vmc_stand(graph, probe, victim: str) -> None:
     vmc, sim = _child(graph, "vmc"), _child(graph, "sim")
     notice = {"gait_fsm": r"\[ERROR\].*/gait_state is stale .*holding a stand",
               "planner": r"\[ERROR\].*/leg_targets is stale .*holding a stand",
-              "estimator": r"\[ERROR\].*no /torso_state for .* the estimator is gone"}
+              "estimator": r"\[ERROR\].*: the estimator is gone; holding a stand"}
     wait_for(lambda: _count(vmc, notice[victim]), 60.0, f"the VMC to notice the {victim}")
     t_end = op.clock() + 2.0
     op.wait_until(t_end)
@@ -337,6 +354,35 @@ def test_dead_input_node_makes_the_vmc_stand(graph, probe, victim: str) -> None:
     assert v > 0.3, "walking again after the restart"
     _assert_up(op, t_kill - 1.0, t_walk + 2.0)
     assert new.proc.poll() is None
+
+
+def test_sim_sigkill_is_noticed_by_every_node_through_dds_liveliness(graph, probe) -> None:
+    """SIGKILL of the sim during a trot: every node that reads it (estimator, VMC, FSM,
+    planner) says once that its sensor topic has no live publisher, within the liveliness
+    lease (plus slack), and keeps running; nothing crashes."""
+    op = Operator(probe)
+    probe.subscribe("/gait_state", GaitState, QOS)
+    start_graph(graph, probe)
+    op.wait_until(0.3, 90.0)
+    op.wait_until(trot(op, probe, 0.5) + 0.5)
+    for name in ("estimator", "vmc", "gait_fsm", "planner"):
+        assert "no live publisher" not in _child(graph, name).log(), name
+    wall_kill = time.time()
+    _kill(_child(graph, "sim"))
+    topic = {"estimator": "/joint_states", "vmc": "/joint_states", "gait_fsm": "/foot_contacts",
+             "planner": "/joint_states"}
+    pattern = {n: rf"\[ERROR\] \[(\d+\.\d+)\] \[{n}\]: {t}: no live publisher \(DDS "
+               r"liveliness lost, lease 1 s\): the sim is gone" for n, t in topic.items()}
+    for name in topic:
+        child = _child(graph, name)
+        wait_for(lambda: re.search(pattern[name], child.log()), 30.0, f"{name} to notice")
+    lags = {n: float(re.search(pattern[n], _child(graph, n).log()).group(1)) - wall_kill
+            for n in topic}
+    print("noticed the dead sim after (wall): "
+          + ", ".join(f"{n} {lag:.2f} s" for n, lag in lags.items()))
+    assert all(0.0 < lag < 1.0 + 2.0 for lag in lags.values()), "within the lease + slack"
+    assert all(_count(_child(graph, n), pattern[n]) == 1 for n in topic), "said once"
+    graph.assert_running()
 
 
 def test_qp_failures_use_the_fallback_and_the_trot_goes_on(graph, probe) -> None:

@@ -116,3 +116,18 @@ def test_the_fsm_stands_at_once_on_a_fall_ignores_requests_and_resets() -> None:
     for k in range(400):  # a new request is taken
         gs = fsm.step(t + (k + 300) * DT, DT, None, "trot" if k == 0 else None, None, _odom())
     assert gs.gait == Gait.TROT
+
+
+def test_after_a_reset_a_collapsed_robot_has_the_grace_time_to_stand_up() -> None:
+    mon = FallMonitor(LIM)
+    _run(mon, _x(height=0.3), 0.5)
+    assert mon.latched and "height" in mon.reason
+    mon.reset()
+    t, _ = _run(mon, _x(height=0.3), LIM.reset_grace - 0.01, t0=1.0)
+    assert t is None and not mon.latched, "height is not judged during the grace"
+    t, why = _run(mon, _x(height=0.3), 0.5, t0=1.0 + LIM.reset_grace)
+    assert t is not None and "height" in why, "still down after the grace: latched again"
+    mon.reset()
+    t, why = _run(mon, _x(roll=2.0, height=0.3), 0.5, t0=10.0)
+    assert t == pytest.approx(10.0 + LIM.confirm_time, abs=1.5 * DT) and "tilt" in why, \
+        "tilt is judged during the grace"

@@ -33,6 +33,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
+from scalf_description.liveliness import with_lease
 from scalf_description.params import RobotParams, default_robot_yaml, load_robot_params
 
 
@@ -47,8 +48,9 @@ from scalf_description.params import RobotParams, default_robot_yaml, load_robot
 # hops stay volatile: the VMC's first command waits for its own matches, and with those
 # readers transient local the ROS graph no longer matched the in-process harness on the
 # slope.
-LOCKSTEP_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# Writers and readers also offer and ask for DDS liveliness (scalf_description.liveliness).
+LOCKSTEP_QOS = with_lease(QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                                     durability=DurabilityPolicy.TRANSIENT_LOCAL))
 
 STOP = threading.Event()  # set by SIGINT / SIGTERM in nodes started through run_node
 STOP_DUMP_AFTER = 3.0  # s: stack dump of a node not gone this long after SIGINT (harness: 5 s)

@@ -24,6 +24,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 
+from scalf_description.liveliness import with_lease, watch
 from scalf_description.params import JOINT_NAMES, joint_order
 from scalf_description.ros_params import (
     LOCKSTEP_QOS, ConfigError, P, declare_all, declare_dataclass, load_robot, robot_params_param,
@@ -89,7 +90,8 @@ class EstimatorNode(Node):
         self.pub_odom = self.create_publisher(Odometry, "/odom", RELIABLE)
         self.pub_ts = self.create_publisher(TorsoState, "/torso_state", LOCKSTEP_QOS)
         self.create_subscription(JointState, "/joint_states",
-                                 lambda m: self._on(self.js, m), RELIABLE)
+                                 lambda m: self._on(self.js, m), with_lease(RELIABLE),
+                                 event_callbacks=watch(self, "/joint_states", "the sim"))
         self.create_subscription(Imu, "/imu", lambda m: self._on(self.imu, m), RELIABLE)
         self.create_subscription(FootContacts, "/foot_contacts",
                                  lambda m: self._on(self.fc, m), RELIABLE)

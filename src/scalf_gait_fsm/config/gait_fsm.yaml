@@ -84,6 +84,8 @@
     fall_max_speed: 10.0             # [m/s] chosen: an estimated speed above is a diverged
                                      # estimator (top speed 4 m/s)
     fall_confirm_time: 0.1           # [s] chosen: tilt, height and divergence held this long
+    fall_reset_grace: 2.0            # [s] chosen: after a reset, height and unloaded feet are
+                                     # not judged this long (the VMC's stand-up takes 1 s)
 
     # --- terrain ahead: the downward range sensor of §2.3.4 (b), /terrain_range
     # (scalf_gait_fsm.terrain_ahead.TerrainAheadConfig). The geometry must match the sim's

@@ -9,7 +9,9 @@ A fall is any of, from the estimator's output and the contact flags:
 - diverged: an estimate that is not finite, or a speed above `fall_max_speed`, held
   `fall_confirm_time`.
 The first one latches: `latched` stays True, with its `reason` and the time it latched,
-until `reset()`. Nothing is judged before the estimate is ready (`update` with None).
+until `reset()`. For `reset_grace` after a reset the height and unloaded conditions are not
+judged: a collapsed robot needs that long to stand up (tilt and divergence still are).
+Nothing is judged before the estimate is ready (`update` with None).
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ class FallLimits:
     unloaded_time: float     # [s]
     max_speed: float         # [m/s]
     confirm_time: float      # [s]
+    reset_grace: float = 2.0  # [s]
 
     def validate(self) -> None:
         """Raise ValueError on thresholds that cannot describe a fall."""
@@ -38,6 +41,8 @@ class FallLimits:
                 raise ValueError(f"fall_{name} must be > 0")
         if self.confirm_time < 0.0:
             raise ValueError("fall_confirm_time must be >= 0")
+        if self.reset_grace < 0.0:
+            raise ValueError("fall_reset_grace must be >= 0")
 
 
 @dataclass(frozen=True)
@@ -63,12 +68,15 @@ class FallMonitor:
         self.since: float | None = None       # time the fall latched [s]
         self._since: dict[str, float] = {}    # condition -> time it began to hold
         self._last_contact: float | None = None
+        self._grace_from: float | None = None   # None: no reset grace; -inf: from next step
 
     def reset(self) -> None:
-        """Clear the latch (an explicit operator reset); conditions are judged anew."""
+        """Clear the latch (an explicit operator reset); conditions are judged anew, height
+        and unloaded feet after `reset_grace` from the next step."""
         self.latched, self.reason, self.since = False, "", None
         self._since.clear()
         self._last_contact = None
+        self._grace_from = -math.inf
 
     def update(self, t: float, x: FallInput | None) -> str | None:
         """Judge time `t` [s]; the reason on the step the fall latches, else None."""
@@ -79,13 +87,17 @@ class FallMonitor:
             self._last_contact = None
             return None
         lim = self.limits
-        if any(x.contacts) or self._last_contact is None:
+        if self._grace_from == -math.inf:
+            self._grace_from = t
+        grace = self._grace_from is not None and t - self._grace_from < lim.reset_grace
+        if any(x.contacts) or self._last_contact is None or grace:
             self._last_contact = t
         finite = all(math.isfinite(v) for v in (x.roll, x.pitch, x.speed)) and (
             x.height is None or math.isfinite(x.height))
         held = {
             "tilt": finite and max(abs(x.roll), abs(x.pitch)) > lim.max_tilt,
-            "height": finite and x.height is not None and x.height < lim.min_height,
+            "height": (finite and not grace and x.height is not None
+                       and x.height < lim.min_height),
             "diverged": not finite or x.speed > lim.max_speed,
         }
         for kind, on in held.items():

@@ -235,6 +235,7 @@ class GaitFsmConfig:
     fall_unloaded_time: float = 0.5          # [s] no foot in contact longer: fallen
     fall_max_speed: float = 10.0             # [m/s] estimated speed above: diverged
     fall_confirm_time: float = 0.1           # [s] tilt, height, divergence held this long
+    fall_reset_grace: float = 2.0            # [s] after a reset: height, unloaded not judged
 
     @classmethod
     def from_mapping(cls, m: Mapping[str, Any]) -> GaitFsmConfig:
@@ -334,7 +335,7 @@ class GaitFsmConfig:
     def fall_limits(self) -> FallLimits:
         """The fall monitor's thresholds."""
         return FallLimits(self.fall_max_tilt, self.fall_min_height, self.fall_unloaded_time,
-                          self.fall_max_speed, self.fall_confirm_time)
+                          self.fall_max_speed, self.fall_confirm_time, self.fall_reset_grace)
 
     def limits(self, gait: Gait) -> tuple[float, float, float, float]:
         """(vx_min, vx_max, vy_max, wz_max) of a gait; all 0 in stand."""

@@ -32,6 +32,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Range
 from std_srvs.srv import Trigger
 
+from scalf_description.liveliness import watch
 from scalf_description.ros_params import (
     LOCKSTEP_QOS, ConfigError, P, declare_all, declare_dataclass, load_robot,
     robot_params_param, run_node, share_file, spin_events, stamp_to_ns)
@@ -136,7 +137,8 @@ class GaitFsmNode(Node):
         self.create_subscription(Twist, "/cmd_vel", self._on_cmd, RELIABLE)
         self.create_subscription(TorsoState, "/torso_state", self._on_torso, LOCKSTEP_QOS)
         self.create_subscription(FootContacts, "/foot_contacts",
-                                 lambda m: self._on(self.fc, m), LOCKSTEP_QOS)
+                                 lambda m: self._on(self.fc, m), LOCKSTEP_QOS,
+                                 event_callbacks=watch(self, "/foot_contacts", "the sim"))
         self.create_subscription(Range, "/terrain_range", self._on_range, RELIABLE)
         self.create_service(Trigger, "/gait_fsm/reset_fall", self._on_reset_fall)
         self.warned: set[str] = set()

@@ -13,6 +13,7 @@ import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
+from scalf_description.liveliness import watch
 from scalf_description.kinematics import LegKinematics
 from scalf_description.params import joint_order
 from scalf_description.ros_params import (
@@ -81,7 +82,8 @@ class PlannerNode(Node):
         self.create_subscription(TorsoState, "/torso_state", lambda m: self._on(self.odom, m),
                                  LOCKSTEP_QOS)
         self.create_subscription(JointState, "/joint_states", lambda m: self._on(self.js, m),
-                                 LOCKSTEP_QOS)
+                                 LOCKSTEP_QOS,
+                                 event_callbacks=watch(self, "/joint_states", "the sim"))
 
     def _on(self, buf: dict, msg) -> None:
         ns = stamp_to_ns(msg.header.stamp)

@@ -51,6 +51,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
+from scalf_description.liveliness import with_lease, watch
 from scalf_description.params import JOINT_NAMES, joint_order
 from scalf_description.ros_params import (
     LOCKSTEP_QOS, ConfigError, P, declare_all, declare_nested, load_robot,
@@ -155,9 +156,12 @@ class VmcNode(Node):
         self.pub_fd = self.create_publisher(ForceDistribution, "/force_distribution", RELIABLE)
         self.subs = {
             "/joint_states": self.create_subscription(
-                JointState, "/joint_states", lambda m: self._on(self.js, m), RELIABLE),
-            "/torso_state": self.create_subscription(TorsoState, "/torso_state",
-                                                     self._on_torso, RELIABLE),
+                JointState, "/joint_states", lambda m: self._on(self.js, m),
+                with_lease(RELIABLE), event_callbacks=watch(self, "/joint_states", "the sim")),
+            "/torso_state": self.create_subscription(
+                TorsoState, "/torso_state", self._on_torso, with_lease(RELIABLE),
+                event_callbacks=watch(self, "/torso_state", "the estimator",
+                                      on_lost=self._estimator_gone)),
             "/gait_state": self.create_subscription(GaitState, "/gait_state", self._on_gait,
                                                     LOCKSTEP_QOS),
             "/leg_targets": self.create_subscription(LegTargetsMsg, "/leg_targets",
@@ -329,17 +333,23 @@ class VmcNode(Node):
             self._try_compute(force=True)
         if self.js_wait_since is not None and not self.ts_lost and \
                 now - self.js_wait_since > self.p["torso_state_wait"]:
-            self.ts_lost = True
-            self.js_wait_since = None
-            self.get_logger().error(
-                f"no /torso_state for {self.p['torso_state_wait']} s (wall): the estimator is "
-                "gone; holding a stand with the joint PD until it is back")
-            if self.js:
-                q_now = self._joint_arrays(self.js[max(self.js)])
-                if q_now is not None and not self.supervisor.ramping:
-                    self.supervisor.start_ramp(q_now[0], self.p["standup_time"])
-                    self.lost_ramp = True
-                self._hold_tick(max(self.js))
+            self._estimator_gone(f"no /torso_state for {self.p['torso_state_wait']} s (wall)")
+
+    def _estimator_gone(self, why: str = "its DDS liveliness was lost") -> None:
+        """The estimator is gone (a tick waited torso_state_wait for its /torso_state, or
+        its writer's liveliness was lost): a joint PD stand, ramped, until it is back."""
+        if self.ts_lost or not self.seen_ts:
+            return
+        self.ts_lost = True
+        self.js_wait_since = None
+        self.get_logger().error(f"{why}: the estimator is gone; holding a stand with the "
+                                "joint PD until it is back")
+        if self.js:
+            q_now = self._joint_arrays(self.js[max(self.js)])
+            if q_now is not None and not self.supervisor.ramping:
+                self.supervisor.start_ramp(q_now[0], self.p["standup_time"])
+                self.lost_ramp = True
+            self._hold_tick(max(self.js))
 
     # ------------------------------------------------------------------ compute
     def _joint_arrays(self, js: JointState) -> tuple[np.ndarray, np.ndarray] | None:
@@ -459,8 +469,9 @@ class VmcNode(Node):
             self.get_logger().error(f"/gait_state reports a fall ({self.gait.fall_reason}): "
                                     "crouching and damping until it is reset")
         elif edge == "reset":
-            self.get_logger().warning(f"the fall was reset: standing up over "
-                                      f"{self.p['standup_time']} s with the joint PD")
+            self.get_logger().warning(f"the fall was reset at t = {ns * 1e-9:.3f} s (sim): "
+                                      f"standing up over {self.p['standup_time']} s with the "
+                                      "joint PD")
         if self.fall.active:
             tau = self.supervisor.crouch(q, qd)
         elif not ts.ready or self.supervisor.ramping:
