@@ -9,8 +9,8 @@ samples every node's resident memory every 10 s (OUT/rss.csv), then reports (OUT
 a Markdown table on stdout):
 - falls: the ground-truth falls metric and the falls the gait FSM detected;
 - RSS per node: at 1 min of wall time, at the end, and the growth between [%];
-- messages in the bag per topic against the ticks of the run, and the recorder's count of lost
-  messages (sequence gaps).
+- messages in the bag per topic against the ticks of the run (fewer only by the start-up,
+  START_SLACK), and the recorder's count of lost messages (DDS sequence gaps).
 This is a benchmark, not a test: it takes about twice its sim time on 2 cores. Exit status 0
 when there was no fall, no lost message and every node grew less than 10 %, else 1.
 """
@@ -42,6 +42,9 @@ PER_TICK = ("/clock", "/joint_states", "/imu", "/foot_contacts", "/ground_truth/
 RSS_PERIOD = 10.0     # [s wall] between memory samples
 RSS_BASELINE = 60.0   # [s wall] the growth is measured from the first sample after this
 RSS_GROWTH_MAX = 10.0  # [%] issue 20
+# [ticks] a per-tick topic may hold fewer messages than ticks by the start-up (the ticks
+# before the estimator's first estimate, about 33) and more by the sim's re-sent tick 0
+START_SLACK = 100
 
 
 def soak_scenario(minutes: float, seed: int, period: float) -> dict:
@@ -142,7 +145,7 @@ def bag_counts(bag_dir: Path, duration: float, rate: float = 500.0) -> dict:
     with open_bag(bag_dir, quiet=True) as bag:
         counts = {t: (bag.topics[t].count if t in bag.topics else 0) for t in PER_TICK}
     return {"ticks": ticks, "per_topic": counts,
-            "short": {t: ticks - n for t, n in counts.items() if n < ticks}}
+            "short": {t: ticks - n for t, n in counts.items() if n < ticks - START_SLACK}}
 
 
 def main(argv: list[str] | None = None) -> int:
