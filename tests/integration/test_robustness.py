@@ -341,9 +341,11 @@ def test_dead_input_node_makes_the_vmc_stand(graph, probe, victim: str) -> None:
             "again", "estimator": "/torso_state is back: leaving the joint PD stand"}
     wait_for(lambda: back[victim] in vmc.log(), 120.0, f"the VMC to follow the new {victim}")
     t_back = op.clock()
-    if victim == "gait_fsm":
-        first = min((m for m in probe.snapshot("/gait_state") if ns_of(m) > t_end * 1e9),
-                    key=ns_of)
+    if victim == "gait_fsm":  # the probe may trail the VMC: wait for its data
+        def new_states() -> list:
+            return [m for m in probe.snapshot("/gait_state") if ns_of(m) > t_end * 1e9]
+        wait_for(new_states, 60.0, "the restarted FSM's /gait_state at the probe")
+        first = min(new_states(), key=ns_of)
         assert first.gait == GaitState.STAND, "a restarted FSM begins in STAND"
     t_walk = trot(op, probe, 0.5)
     op.wait_until(t_walk + 2.0)

@@ -33,6 +33,7 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
+from scalf_description.liveliness import with_lease
 from scalf_description.ros_params import STOP, ConfigError, P, declare_all, run_node
 from scalf_tools.bag import Bag, BagError, open_bag
 from scalf_tools.msg_utils import msg_class
@@ -102,9 +103,11 @@ class Replay(Node):
                 continue
             rel, dur = publisher_qos([(q.reliability.name.lower(), q.durability.name.lower())
                                       for q in info.qos])
-            qos = QoSProfile(depth=self.p["queue_depth"],
-                             reliability=ReliabilityPolicy[rel.upper()],
-                             durability=DurabilityPolicy[dur.upper()])
+            # With the lockstep hops' liveliness lease: a node's reader that asks for it
+            # matches only a writer that offers it (every reader matches one that does).
+            qos = with_lease(QoSProfile(depth=self.p["queue_depth"],
+                                        reliability=ReliabilityPolicy[rel.upper()],
+                                        durability=DurabilityPolicy[dur.upper()]))
             self.pubs[topic] = self.create_publisher(cls, topic, qos)
         self.clock_pub = None
         if self.p["clock"] == "generated":
