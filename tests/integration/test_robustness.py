@@ -406,6 +406,9 @@ def test_qp_failures_use_the_fallback_and_the_trot_goes_on(graph, probe) -> None
     before = [m for t, m in fd if t < t0]
     during = [m for t, m in fd if t >= t0][:n]
     after = [m for t, m in fd if t >= t0][n:]
+    assert before and len(during) == n, (
+        f"/force_distribution at the probe: {len(before)} ticks before {fail_at} s, "
+        f"{len(during)} from it, first at {fd[0][0] * 1e-9 if fd else None} s")
     base = before[-1].fallback_count
     print(f"QP: fallback_count {base} before, {during[-1].fallback_count} after {n} forced "
           f"failures, {after[-1].fallback_count} at {t_end:.1f} s; statuses after: "

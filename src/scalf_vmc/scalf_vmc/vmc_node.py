@@ -17,9 +17,10 @@ and holds a stand with all four feet in stance; it never keeps walking blind. It
 source again once its age is below half of `input_timeout`, and says so.
 
 The first command (which starts a lockstep run) waits until the graph the node sees has not
-changed for `start_settle` and every subscription is matched with every publisher of its
-topic (at most `start_wait`, wall): a run started by a VMC launched last does not depend on
-discovery timing.
+changed for `start_settle`, every subscription is matched with every publisher of its topic,
+and every publisher with every subscriber of its topic (at most `start_wait`, wall): a run
+started by a VMC launched last does not depend on discovery timing, and every reader of the
+VMC's topics in the graph at its start (a recorder, a test's probe) gets its first tick.
 
 Before the estimator is ready (no ground contact yet) the legs are held at the stand pose by
 a joint PD (`StandSupervisor`). Once /torso_state has been seen, a tick whose /joint_states
@@ -154,6 +155,8 @@ class VmcNode(Node):
         self.pub_cmd = self.create_publisher(JointState, "/joint_commands", RELIABLE)
         self.pub_wrench = self.create_publisher(WrenchStamped, "/torso_wrench", RELIABLE)
         self.pub_fd = self.create_publisher(ForceDistribution, "/force_distribution", RELIABLE)
+        self.pubs = {"/joint_commands": self.pub_cmd, "/torso_wrench": self.pub_wrench,
+                     "/force_distribution": self.pub_fd}
         self.subs = {
             "/joint_states": self.create_subscription(
                 JointState, "/joint_states", lambda m: self._on(self.js, m),
@@ -271,22 +274,26 @@ class VmcNode(Node):
         return (ns - stamp_to_ns(msg.header.stamp)) > limit * 1e9
 
     def _matched(self) -> bool:
-        """The graph this node sees has not changed for start_settle (wall) and every
-        subscription is matched with every publisher of its topic in it, or start_wait has
-        passed. The first command starts a lockstep run: a gait source discovered or
-        matched a few ticks later misses the first gait ticks (docs/robustness.md, "Late
-        matches and the hog test")."""
+        """The graph this node sees has not changed for start_settle (wall), every
+        subscription is matched with every publisher of its topic in it and every publisher
+        with every subscriber, or start_wait has passed. The first command starts a
+        lockstep run: a gait source discovered or matched a few ticks later misses the
+        first gait ticks (docs/robustness.md, "Late matches and the hog test"), and a reader
+        matched late misses the VMC's first ticks."""
         if self.last_ns >= 0:
             return True
         now = time.monotonic()
         if self.start_since is None:
             self.start_since = now
         graph = (tuple(self.count_publishers(t) for t in self.subs),
+                 tuple(self.count_subscribers(t) for t in self.pubs),
                  tuple(sorted(self.get_node_names())))
         if graph != self.start_graph:
             self.start_graph, self.settled_since = graph, now
         missing = [t for t, sub in self.subs.items()
                    if sub.get_publisher_count() < self.count_publishers(t)]
+        missing += [t for t, pub in self.pubs.items()
+                    if pub.get_subscription_count() < self.count_subscribers(t)]
         if not missing and now - self.settled_since >= self.p["start_settle"]:
             return True
         if now - self.start_since > self.p["start_wait"]:
