@@ -88,7 +88,8 @@ def run_graph(sc: Scenario, out: Path, domain_id: int, timeout: float,
             procs.start(exe, ros_cmd(pkg, exe, sc.params.get(exe, {})))
         # The recorder subscribes to a topic once it has a publisher: ours (the runner's) and
         # the controllers' are up now; the VMC's (/joint_commands, /torso_wrench,
-        # /force_distribution) appear with it, so their first few ticks may be missed.
+        # /force_distribution) appear with it; its first command waits until its publishers
+        # are matched with every subscriber it sees (start_settle), the recorder's too.
         need = [f"subscribed {t}" for t in ("/cmd_vel", "/gait_request", "/disturbance")]
         need += [f"receiving {t}" for t in ("/torso_state",)]
         need += [f"matched {t}" for t in ("/gait_state", "/leg_targets")]
