@@ -358,6 +358,61 @@ def test_dead_input_node_makes_the_vmc_stand(graph, probe, victim: str) -> None:
     assert new.proc.poll() is None
 
 
+STALL_NOTICE = {  # the survivors' line once the stopped node is noticed
+    "sim": ("vmc", r"\[ERROR\].*/joint_states: no live publisher"),
+    "gait_fsm": ("vmc", r"\[ERROR\].*/gait_state is stale .*holding a stand"),
+    "planner": ("vmc", r"\[ERROR\].*/leg_targets is stale .*holding a stand"),
+    "estimator": ("vmc", r"\[ERROR\].*: the estimator is gone; holding a stand"),
+    "vmc": ("sim", r"applying joint damping")}
+STALL_BACK = {  # ... and once it is back
+    "sim": ("vmc", "/joint_states: a live publisher is back"),
+    "gait_fsm": ("vmc", "/gait_state is current again"),
+    "planner": ("vmc", "/leg_targets is current again"),
+    "estimator": ("vmc", "/torso_state is back: leaving the joint PD stand"),
+    "vmc": ("sim", "commands are back: damping released")}
+
+
+@pytest.mark.parametrize("victim", list(STALL_NOTICE))
+def test_stalled_node_is_noticed_and_followed_again_after_it_resumes(graph, probe,
+                                                                      victim: str) -> None:
+    """SIGSTOP (alive but silent) of a node during a 0.5 m/s trot, held until the others
+    have said so, then SIGCONT: the VMC holds a stand on stale gait inputs or without the
+    estimate, the sim damps without commands, a stopped sim loses its DDS liveliness (its
+    participant stops asserting it; lockstep waits); after the node resumes the others say
+    it is back once, the graph runs on, and the robot is up."""
+    op = Operator(probe)
+    for topic, typ in (("/gait_state", GaitState), ("/force_distribution", ForceDistribution)):
+        probe.subscribe(topic, typ, QOS)
+    start_graph(graph, probe)
+    op.wait_until(0.3, 90.0)
+    op.wait_until(trot(op, probe, 0.5) + 0.8)
+    node = _child(graph, victim)
+    (who, notice), (_, back) = STALL_NOTICE[victim], STALL_BACK[victim]
+    witness = _child(graph, who)
+    t_stop = op.clock()
+    os.killpg(node.proc.pid, signal.SIGSTOP)
+    try:
+        wait_for(lambda: _count(witness, notice), 60.0, f"the {who} to notice the {victim}")
+        t_noticed = op.clock()
+        if victim != "sim":  # the graph goes on without it (the sim damps without the VMC)
+            wait_for(lambda: op.clock() > t_noticed + 0.2, 60.0, "sim time to go on")
+    finally:
+        os.killpg(node.proc.pid, signal.SIGCONT)
+    t_cont = op.clock()
+    wait_for(lambda: back in witness.log(), 60.0, f"the {who} to follow the {victim} again")
+    t_end = op.clock() + 1.0
+    op.wait_until(t_end)
+    graph.assert_running()
+    print(f"{victim} stopped at {t_stop:.2f} s, noticed by the {who} at {t_noticed:.2f} s, "
+          f"resumed at {t_cont:.2f} s; gait at the end {probe.last('/gait_state').gait}\n"
+          f"{witness.log()[-1500:]}")
+    assert _count(witness, notice) == 1 and witness.log().count(back) == 1, "said once"
+    if victim != "vmc":
+        assert "applying joint damping" not in _child(graph, "sim").log(), \
+            "the sim kept getting commands"
+        _assert_up(op, t_stop - 0.5, t_end)
+
+
 def test_sim_sigkill_is_noticed_by_every_node_through_dds_liveliness(graph, probe) -> None:
     """SIGKILL of the sim during a trot: every node that reads it (estimator, VMC, FSM,
     planner) says once that its sensor topic has no live publisher, within the liveliness
