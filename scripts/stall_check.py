@@ -22,6 +22,8 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
+import shutil
 import subprocess
 import sys
 import time
@@ -55,11 +57,13 @@ def _start_graph(harness, graph, input_wait: float, node) -> None:
     test_cpu_hog_gives_the_same_lockstep_trajectory waits."""
     graph.start("scalf_sim", "sim", params={"command_timeout": 2.0})
     graph.start("scalf_estimator", "estimator")
-    graph.start("scalf_gait_fsm", "gait_fsm", params={"initial_request": "trot"})
+    graph.start("scalf_gait_fsm", "gait_fsm", "--ros-args", "--log-level", "gait_fsm:=debug",
+                params={"initial_request": "trot"})
     graph.start("scalf_planner", "planner")
     from graph_helpers import wait_for_gait_nodes
     wait_for_gait_nodes(node, 90.0)
-    graph.start("scalf_vmc", "vmc", params={"input_wait": input_wait})
+    graph.start("scalf_vmc", "vmc", "--ros-args", "--log-level", "vmc:=debug",
+                params={"input_wait": input_wait})
 
 
 def run_once(args, harness) -> dict:
@@ -158,7 +162,17 @@ def run_once(args, harness) -> dict:
                      "cpu_wait_ms": {n: [round(c * 1e3), round(w * 1e3)]
                                      for n, (c, w) in usage.items()},
                      "last_hops": late[-6:]})
-    waits = sum(c.log().count("waited input_wait") for c in graph.children)
+    waits = sum(len(re.findall(r"waited (first_)?input_wait", c.log()))
+                for c in graph.children)
+    first_ticks: dict[str, list] = {}
+    if waits:  # what the probe saw of the chain's first ticks, and every node's log
+        for w, t, s in sorted(chain):
+            got = first_ticks.setdefault(t, [])
+            if len(got) < 6 and all(s != x[1] for x in got):
+                got.append((round(w - start, 3), round(s, 3)))
+        keep = args.logs / f"waited_{time.strftime('%H%M%S')}"
+        shutil.copytree(args.logs / "measured", keep)
+        first_ticks["logs"] = [str(keep)]
     warnings = [f"{c.name}: {line}" for c in graph.children for line in c.log().splitlines()
                 if "[WARN]" in line or "[ERROR]" in line]
     dds = (f"LOCALHOST (shared memory), profile {args.profile or 'none'}" if args.shm
@@ -166,7 +180,8 @@ def run_once(args, harness) -> dict:
     return {"dds": dds, "wall_s": args.seconds, "sim_s": round(a[-1][1] - a[0][1], 3),
             "ticks": len(a), "max_gap_s": round(max((a[i][0] - a[i - 1][0]
                                                     for i in range(1, len(a))), default=0), 3),
-            "gaps": gaps, "vmc_input_waits": waits, "warnings": warnings, "events": events,
+            "gaps": gaps, "vmc_input_waits": waits, "first_ticks": first_ticks,
+            "warnings": warnings, "events": events,
             "udp_rcvbuf_errors": udp1["RcvbufErrors"] - udp0["RcvbufErrors"],
             "udp_drops_by_process": {n: d for n, d in drops.items() if d}}
 

@@ -12,6 +12,9 @@ from harness import wait_for
 from scalf_msgs.msg import GaitRequest, GaitState
 
 QOS = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)  # a slow probe loses nothing
+# VMC parameters for a graph without the gait FSM and planner: it holds a stand, not waiting
+# for them at its start.
+NO_GAIT_NODES = {"expect_gait_inputs": False}
 NODES = (("scalf_sim", "sim"), ("scalf_estimator", "estimator"), ("scalf_vmc", "vmc"),
          ("scalf_gait_fsm", "gait_fsm"), ("scalf_planner", "planner"))
 

@@ -15,6 +15,7 @@ from rclpy.serialization import deserialize_message
 from std_msgs.msg import String
 from tf2_msgs.msg import TFMessage
 
+from graph_helpers import NO_GAIT_NODES
 from harness import wait_for
 from scalf_description.kinematics import LegKinematics
 from scalf_description.params import JOINT_NAMES, LEG_NAMES, load_robot_params
@@ -31,7 +32,7 @@ def _start(graph) -> str:
     graph.start("scalf_estimator", "estimator")
     graph.start("scalf_description", "state_publisher")
     bridge = graph.start("scalf_tools", "foxglove_bridge", params={"port": 0})
-    graph.start("scalf_vmc", "vmc")
+    graph.start("scalf_vmc", "vmc", params=NO_GAIT_NODES)
     found: list[str] = []
 
     def serving() -> bool:
@@ -114,7 +115,7 @@ def test_state_publisher_tf_matches_the_leg_kinematics(graph, probe) -> None:
     graph.start("scalf_sim", "sim", params={"spawn": "crouch", "command_timeout": 2.0})
     graph.start("scalf_estimator", "estimator")
     graph.start("scalf_description", "state_publisher")
-    graph.start("scalf_vmc", "vmc")
+    graph.start("scalf_vmc", "vmc", params=NO_GAIT_NODES)
     def sim_t() -> float:
         m = probe.last("/joint_states")
         return m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 if m is not None else -1.0

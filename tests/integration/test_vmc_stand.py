@@ -15,6 +15,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import JointState
 
+from graph_helpers import NO_GAIT_NODES
 from harness import wait_for
 from scalf_description.kinematics import LegKinematics
 from scalf_description.params import load_robot_params
@@ -33,7 +34,7 @@ def _ns(msg) -> int:
 def _start_graph(graph) -> None:
     graph.start("scalf_sim", "sim", params={"spawn": "crouch", "command_timeout": 2.0})
     graph.start("scalf_estimator", "estimator")
-    graph.start("scalf_vmc", "vmc")
+    graph.start("scalf_vmc", "vmc", params=NO_GAIT_NODES)
 
 
 def _clock(probe) -> float:
@@ -131,7 +132,7 @@ def test_in_process_harness_matches_ros(graph, probe) -> None:
     graph.start("scalf_sim", "sim", params={"spawn": "crouch", "command_timeout": 2.0})
     wait_for(lambda: probe.count("/ground_truth/odom") > 0, 30.0, "tick 0 at the probe")
     graph.start("scalf_estimator", "estimator")
-    graph.start("scalf_vmc", "vmc")
+    graph.start("scalf_vmc", "vmc", params=NO_GAIT_NODES)
     _push_at(probe, 1.5, 800.0)
     wait_for(lambda: _clock(probe) >= 3.0, 120.0, "3 s of sim time")
     gt = {_ns(m): m for m in probe.snapshot("/ground_truth/odom")}

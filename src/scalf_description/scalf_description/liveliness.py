@@ -15,7 +15,8 @@ import copy
 from typing import Any, Callable
 
 from rclpy.duration import Duration
-from rclpy.event_handler import QoSLivelinessChangedInfo, SubscriptionEventCallbacks
+from rclpy.event_handler import (
+    PublisherEventCallbacks, QoSLivelinessChangedInfo, SubscriptionEventCallbacks)
 from rclpy.qos import LivelinessPolicy, QoSProfile
 
 LIVELINESS_LEASE = 1.0  # [s] the writers' AUTOMATIC liveliness lease; the readers' request
@@ -62,3 +63,24 @@ def watch(node: Any, topic: str, who: str, on_lost: Callable[[], None] | None = 
     """Event callbacks for `node`'s subscription to `topic`, whose publisher is `who`."""
     return SubscriptionEventCallbacks(
         liveliness=PublisherWatch(node.get_logger(), topic, who, on_lost, on_back))
+
+
+def log_matches(logger: Any, topic: str, kind: str) -> Callable[[Any], None]:
+    """A `matched` event callback: one DEBUG line (wall-stamped) each time a remote endpoint
+    of `topic` (`kind`: "readers" or "writers") matches or unmatches. Discovery is not
+    symmetric: a reader can match a writer seconds before that writer matches it
+    (docs/robustness.md, "Late matches"); `--log-level NODE:=debug` shows when."""
+    def on_matched(info: Any) -> None:
+        logger.debug(f"{topic}: {info.current_count} {kind} matched "
+                     f"({info.current_count_change:+d})")
+    return on_matched
+
+
+def publisher_matches(node: Any, topic: str) -> PublisherEventCallbacks:
+    """Event callbacks for `node`'s publisher of `topic` that log its matches (DEBUG)."""
+    return PublisherEventCallbacks(matched=log_matches(node.get_logger(), topic, "readers"))
+
+
+def subscription_matches(node: Any, topic: str) -> SubscriptionEventCallbacks:
+    """Event callbacks for `node`'s subscription to `topic` that log its matches (DEBUG)."""
+    return SubscriptionEventCallbacks(matched=log_matches(node.get_logger(), topic, "writers"))

@@ -32,7 +32,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Range
 from std_srvs.srv import Trigger
 
-from scalf_description.liveliness import watch
+from scalf_description.liveliness import publisher_matches, watch
 from scalf_description.ros_params import (
     LOCKSTEP_QOS, ConfigError, P, declare_all, declare_dataclass, load_robot,
     robot_params_param, run_node, share_file, spin_events, stamp_to_ns)
@@ -132,12 +132,13 @@ class GaitFsmNode(Node):
         self.last_ns = -1
         self.last_reason = ""
         self.msg = GaitState()
-        self.pub = self.create_publisher(GaitState, "/gait_state", LOCKSTEP_QOS)
+        self.pub = self.create_publisher(GaitState, "/gait_state", LOCKSTEP_QOS,
+                                         event_callbacks=publisher_matches(self, "/gait_state"))
         self.create_subscription(GaitRequest, "/gait_request", self._on_request, RELIABLE)
         self.create_subscription(Twist, "/cmd_vel", self._on_cmd, RELIABLE)
         self.create_subscription(TorsoState, "/torso_state", self._on_torso, LOCKSTEP_QOS)
-        self.create_subscription(FootContacts, "/foot_contacts",
-                                 lambda m: self._on(self.fc, m), LOCKSTEP_QOS,
+        self.create_subscription(FootContacts, "/foot_contacts", self._on_contacts,
+                                 LOCKSTEP_QOS,
                                  event_callbacks=watch(self, "/foot_contacts", "the sim"))
         self.create_subscription(Range, "/terrain_range", self._on_range, RELIABLE)
         self.create_service(Trigger, "/gait_fsm/reset_fall", self._on_reset_fall)
@@ -183,9 +184,21 @@ class GaitFsmNode(Node):
                             "(reported once)")
         self.cmd = cmd
 
+    def _trace_start(self, topic: str, msg, extra: str = "") -> None:
+        """Debug log of the inputs that arrive before the first step (a start-up that never
+        steps shows which tick's input is missing): `--log-level gait_fsm:=debug`."""
+        if self.last_ns < 0:
+            self.get_logger().debug(f"before the first step: {topic} of "
+                                    f"{stamp_to_ns(msg.header.stamp) * 1e-9:.3f} s{extra}")
+
     def _on_torso(self, msg: TorsoState) -> None:
+        self._trace_start("/torso_state", msg, f" (ready {msg.ready})")
         if msg.ready:
             self._on(self.odom, msg)
+
+    def _on_contacts(self, msg: FootContacts) -> None:
+        self._trace_start("/foot_contacts", msg)
+        self._on(self.fc, msg)
 
     def _on_range(self, msg: Range) -> None:
         ns = stamp_to_ns(msg.header.stamp)

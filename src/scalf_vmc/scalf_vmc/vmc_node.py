@@ -18,7 +18,8 @@ source again once its age is below half of `input_timeout`, and says so.
 
 The first command (which starts a lockstep run) waits until the graph the node sees has not
 changed for `start_settle`, every subscription is matched with every publisher of its topic,
-and every publisher with every subscriber of its topic (at most `start_wait`, wall): a run
+every publisher with every subscriber of its topic, and (with `expect_gait_inputs`) /gait_state
+and /leg_targets have a publisher (at most `start_wait`, wall): a run
 started by a VMC launched last does not depend on discovery timing, and every reader of the
 VMC's topics in the graph at its start (a recorder, a test's probe) gets its first tick.
 
@@ -52,7 +53,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from scalf_description.liveliness import with_lease, watch
+from scalf_description.liveliness import subscription_matches, with_lease, watch
 from scalf_description.params import JOINT_NAMES, joint_order
 from scalf_description.ros_params import (
     LOCKSTEP_QOS, ConfigError, P, declare_all, declare_nested, load_robot,
@@ -86,7 +87,7 @@ NODE_PARAMS = [
       "[s]", 0.01, 10.0),
     P("start_settle", 0.5, "before the first command the graph must be unchanged this long "
       "and every publisher of the inputs matched [s, wall]", 0.0, 10.0),
-    P("start_wait", 3.0, "longest wall wait for that [s]", 0.0, 60.0),
+    P("start_wait", 10.0, "longest wall wait for that [s]", 0.0, 60.0),
     P("standup_time", 1.0, "joint PD stand-up ramp from the current pose [s, sim]", 0.0,
       10.0),
     P("fall_kp", 300.0, "fall behaviour: soft joint PD toward the crouch pose [N m/rad]",
@@ -165,11 +166,14 @@ class VmcNode(Node):
                 TorsoState, "/torso_state", self._on_torso, with_lease(RELIABLE),
                 event_callbacks=watch(self, "/torso_state", "the estimator",
                                       on_lost=self._estimator_gone)),
-            "/gait_state": self.create_subscription(GaitState, "/gait_state", self._on_gait,
-                                                    LOCKSTEP_QOS),
-            "/leg_targets": self.create_subscription(LegTargetsMsg, "/leg_targets",
-                                                     self._on_targets, LOCKSTEP_QOS)}
+            "/gait_state": self.create_subscription(
+                GaitState, "/gait_state", self._on_gait, LOCKSTEP_QOS,
+                event_callbacks=subscription_matches(self, "/gait_state")),
+            "/leg_targets": self.create_subscription(
+                LegTargetsMsg, "/leg_targets", self._on_targets, LOCKSTEP_QOS,
+                event_callbacks=subscription_matches(self, "/leg_targets"))}
         self.start_since: float | None = None  # first command held until matched
+        self.start_forced = False  # start_wait ran out: started anyway
         self.start_graph: tuple = ()
         self.settled_since = 0.0
         self.create_timer(0.02, self._on_wait_timer)
@@ -280,7 +284,7 @@ class VmcNode(Node):
         lockstep run: a gait source discovered or matched a few ticks later misses the
         first gait ticks (docs/robustness.md, "Late matches and the hog test"), and a reader
         matched late misses the VMC's first ticks."""
-        if self.last_ns >= 0:
+        if self.last_ns >= 0 or self.start_forced:
             return True
         now = time.monotonic()
         if self.start_since is None:
@@ -294,11 +298,21 @@ class VmcNode(Node):
                    if sub.get_publisher_count() < self.count_publishers(t)]
         missing += [t for t, pub in self.pubs.items()
                     if pub.get_subscription_count() < self.count_subscribers(t)]
+        if self.p["expect_gait_inputs"] and self.p["lockstep_inputs"]:
+            # Expected sources must be in the graph: a settled view without them is one
+            # whose discovery is late (the FSM found 3.3 s after the VMC's start, under load).
+            missing += [f"{t} (no publisher yet; a graph without the gait FSM and planner "
+                        "runs with expect_gait_inputs:=false)"
+                        for t in ("/gait_state", "/leg_targets") if self.count_publishers(t) == 0]
         if not missing and now - self.settled_since >= self.p["start_settle"]:
             return True
         if now - self.start_since > self.p["start_wait"]:
-            self.get_logger().warning(f"graph not settled or not matched ({missing}) after "
-                                      f"start_wait={self.p['start_wait']} s: starting anyway")
+            self.start_forced = True
+            self.get_logger().warning(
+                f"graph not settled or not matched ({missing}) after start_wait="
+                f"{self.p['start_wait']} s: starting anyway (unchanged for "
+                f"{now - self.settled_since:.2f} s; publishers of {list(self.subs)}, "
+                f"subscribers of {list(self.pubs)}, nodes: {graph})")
             return True
         return False
 
