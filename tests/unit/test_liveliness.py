@@ -6,7 +6,8 @@ from types import SimpleNamespace
 
 from rclpy.qos import LivelinessPolicy, QoSProfile
 
-from scalf_description.liveliness import LIVELINESS_LEASE, PublisherWatch, with_lease
+from scalf_description.liveliness import (
+    LIVELINESS_LEASE, PublisherWatch, log_matches, with_lease)
 from scalf_description.ros_params import LOCKSTEP_QOS
 
 
@@ -19,6 +20,9 @@ class _Log:
 
     def info(self, text: str) -> None:
         self.lines.append(("info", text))
+
+    def debug(self, text: str) -> None:
+        self.lines.append(("debug", text))
 
 
 def _info(alive: int, change: int) -> SimpleNamespace:
@@ -51,3 +55,12 @@ def test_the_lockstep_profile_offers_the_lease_and_with_lease_copies() -> None:
     q = with_lease(base)
     assert q.depth == 7 and q.liveliness_lease_duration.nanoseconds == int(LIVELINESS_LEASE * 1e9)
     assert base.liveliness_lease_duration.nanoseconds != q.liveliness_lease_duration.nanoseconds
+
+
+def test_matches_are_logged_at_debug_with_the_count_and_change() -> None:
+    log = _Log()
+    cb = log_matches(log, "/gait_state", "readers")
+    cb(SimpleNamespace(current_count=2, current_count_change=1))
+    cb(SimpleNamespace(current_count=1, current_count_change=-1))
+    assert log.lines == [("debug", "/gait_state: 2 readers matched (+1)"),
+                         ("debug", "/gait_state: 1 readers matched (-1)")]
