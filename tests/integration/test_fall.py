@@ -15,7 +15,8 @@ from std_srvs.srv import Trigger
 
 from graph_helpers import QOS, Operator, ns_of, start_graph, trot
 from harness import wait_for
-from scalf_msgs.msg import GaitRequest, GaitState
+from scalf_gait_fsm.gait_core import quat_to_rpy
+from scalf_msgs.msg import GaitRequest, GaitState, TorsoState
 from scalf_tools.bag import open_bag
 from scalf_tools.evaluation.metrics import metric_falls_detected
 from scalf_tools.evaluation.run_data import load_run
@@ -28,6 +29,7 @@ def _child(graph, name: str):
 def test_a_fall_is_detected_latched_damped_recorded_and_reset(graph, probe, tmp_path) -> None:
     op = Operator(probe)
     probe.subscribe("/gait_state", GaitState, QOS)
+    probe.subscribe("/torso_state", TorsoState, QOS)
     rec = graph.start("scalf_tools", "record", params={
         "output": str(tmp_path / "bag"), "flush_period": 0.2,
         "regex": "^/(clock|gait_state|ground_truth/odom)$"})
@@ -87,7 +89,21 @@ def test_a_fall_is_detected_latched_damped_recorded_and_reset(graph, probe, tmp_
     refell = min(t for t, f in states() if f and t > cleared[0])
     print(f"reset requested at about {t_reset:.2f} s; cleared {cleared[0]:.3f}-"
           f"{cleared[-1]:.3f} s; latched again at {refell:.3f} s")
-    assert refell - cleared[0] < 0.2, "latched again within the confirm time (+ slack)"
+    # The estimate's tilt, tick by tick: the new latch comes fall_confirm_time (0.1 s) after
+    # the tilt went over fall_max_tilt (0.9 rad) for good. The robot may rock under the limit
+    # after the reset (the reset's tick is wall-timed), so that onset is found, not assumed.
+    over = sorted((ns_of(m) * 1e-9, max(abs(v) for v in quat_to_rpy(
+        (m.orientation[3], *m.orientation[:3]))[:2]) > 0.9)
+        for m in probe.snapshot("/torso_state") if m.ready
+        and cleared[0] - 1e-6 <= ns_of(m) * 1e-9 <= refell + 1e-6)
+    t_on = refell
+    for t, o in reversed(over):
+        if not o:
+            break
+        t_on = t
+    print(f"  the estimate's tilt over the limit from {t_on:.3f} s ({len(over)} ticks seen)")
+    assert over and over[-1][0] >= refell - 1e-6, "the probe has the estimate up to the latch"
+    assert abs(refell - t_on - 0.1) <= 0.006, "latched again fall_confirm_time after the onset"
     graph.stop_child(rec, signal.SIGINT, timeout=20.0)
     assert rec.proc.returncode == 0, rec.log()[-3000:]
     with open_bag(tmp_path / "bag") as bag:

@@ -25,7 +25,9 @@ VMC's topics in the graph at its start (a recorder, a test's probe) gets its fir
 
 Before the estimator is ready (no ground contact yet) the legs are held at the stand pose by
 a joint PD (`StandSupervisor`). Once /torso_state has been seen, a tick whose /joint_states
-has waited `torso_state_wait` (wall) for its /torso_state means the estimator is gone: the VMC
+has waited `torso_state_wait` (wall) for its /torso_state, with no /torso_state of any tick
+arriving meanwhile, means the estimator is gone (an estimator catching up on queued ticks
+after a stall is behind, not gone): the VMC
 says so once and answers every /joint_states with a joint PD stand (ramped over
 `standup_time`), so the sim keeps getting commands; the first /torso_state ends that.
 
@@ -191,6 +193,8 @@ class VmcNode(Node):
 
     def _on_torso(self, msg: TorsoState) -> None:
         self.seen_ts = True
+        if self.js_wait_since is not None:
+            self.js_wait_since = time.monotonic()  # alive: behind, not gone
         if self.ts_lost:
             # Any /torso_state, even of a tick already answered, says the estimator is back:
             # wait for it again from the next tick on. A ready estimate takes over at once
