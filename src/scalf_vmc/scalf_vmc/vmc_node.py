@@ -284,7 +284,8 @@ class VmcNode(Node):
     def _matched(self) -> bool:
         """The graph this node sees has not changed for start_settle (wall), every
         subscription is matched with every publisher of its topic in it and every publisher
-        with every subscriber, or start_wait has passed. The first command starts a
+        with every subscriber, the expected gait sources are in it, or start_wait has
+        passed. The first command starts a
         lockstep run: a gait source discovered or matched a few ticks later misses the
         first gait ticks (docs/robustness.md, "Late matches and the hog test"), and a reader
         matched late misses the VMC's first ticks."""
@@ -304,7 +305,7 @@ class VmcNode(Node):
                     if pub.get_subscription_count() < self.count_subscribers(t)]
         if self.p["expect_gait_inputs"] and self.p["lockstep_inputs"]:
             # Expected sources must be in the graph: a settled view without them is one
-            # whose discovery is late (the FSM found 3.3 s after the VMC's start, under load).
+            # whose discovery is late (docs/robustness.md, "Late matches").
             missing += [f"{t} (no publisher yet; a graph without the gait FSM and planner "
                         "runs with expect_gait_inputs:=false)"
                         for t in ("/gait_state", "/leg_targets") if self.count_publishers(t) == 0]
