@@ -123,3 +123,19 @@ def test_a_bag_without_tf_exits_2(reg: TypeRegistry, tmp_path: Path, capsys) -> 
     w.close()
     assert main([str(tmp_path / "empty")]) == 2
     assert "the bag has no /tf" in capsys.readouterr().err
+
+
+def test_compose_rotates_as_the_rotation_matrix() -> None:
+    """compose() (x, y, z, w) against the URDF builder's matrix of the same quaternion, for
+    random rotations and vectors: translation R a.t + ... and the product's rotation."""
+    from scalf_description.urdf import quat_to_matrix
+
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        qa, qb = (q / np.linalg.norm(q) for q in rng.normal(size=(2, 4)))
+        ta, tb = rng.normal(size=(2, 3))
+        t, q = compose((ta, qa), (tb, qb))
+        ra = quat_to_matrix((qa[3], *qa[:3]))
+        assert np.allclose(t, ta + ra @ tb, atol=1e-12)
+        assert np.allclose(quat_to_matrix((q[3], *q[:3])), ra @ quat_to_matrix((qb[3], *qb[:3])),
+                           atol=1e-12)

@@ -43,10 +43,13 @@ def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """v rotated by the unit quaternion q (x, y, z, w)."""
-    u, w = q[:3], q[3]
-    t = 2.0 * np.cross(u, v)
-    return v + w * t + np.cross(u, t)
+    """v rotated by the unit quaternion q (x, y, z, w): v + w t + u x t, t = 2 u x v, in
+    floats (np.cross is slow on 3-vectors: docs/architecture.md, "tf_check")."""
+    ux, uy, uz, w = (float(c) for c in q)
+    vx, vy, vz = (float(c) for c in v)
+    tx, ty, tz = 2.0 * (uy * vz - uz * vy), 2.0 * (uz * vx - ux * vz), 2.0 * (ux * vy - uy * vx)
+    return np.array([vx + w * tx + (uy * tz - uz * ty), vy + w * ty + (uz * tx - ux * tz),
+                     vz + w * tz + (ux * ty - uy * tx)])
 
 
 def compose(a: Transform, b: Transform) -> Transform:
