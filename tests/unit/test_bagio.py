@@ -70,6 +70,31 @@ def test_bag_round_trip_through_rosbags(reg: TypeRegistry, tmp_path: Path) -> No
     assert [m.publish_time for m in raw] == [10**18 + k for k in range(300)]
 
 
+def test_raw_messages_of_several_topics_in_one_pass(reg: TypeRegistry, tmp_path: Path) -> None:
+    """raw_messages([a, b]) gives each topic's messages as raw_messages(a) does, with their
+    topic names, from a closed bag and from a salvaged one (no close)."""
+    for close in (True, False):
+        w = BagWriter(tmp_path / f"b{close}", chunk_size=2048)
+        for topic in ("/a", "/b", "/c"):
+            w.add_topic(topic, FC, *reg.definition(FC), [make_qos("reliable", "volatile")])
+        for k in range(120):
+            w.write(("/a", "/b", "/c")[k % 3], k * MS, _fc(reg, k), publish_time=10**18 + k,
+                    sequence=k + 1)
+        if close:
+            w.close()
+        else:
+            w.flush()   # a crash: no summary, the bag is salvaged
+        with open_bag(tmp_path / f"b{close}", quiet=True) as bag:
+            assert isinstance(bag, RosbagsBag if close else SalvagedBag)
+            both = list(bag.raw_messages(["/a", "/c"]))
+            one = {t: list(bag.raw_messages(t)) for t in ("/a", "/c")}
+        assert len(both) == 80 and {m.topic for m in both} == {"/a", "/c"}
+        for t in ("/a", "/c"):
+            assert [(m.sequence, m.data) for m in both if m.topic == t] == \
+                [(m.sequence, m.data) for m in one[t]]
+            assert all(m.topic == t and m.msgtype == FC for m in one[t])
+
+
 def test_crash_loses_only_the_open_chunk(reg: TypeRegistry, tmp_path: Path) -> None:
     """No close (a crash): metadata.yaml of the last flush exists; everything flushed is
     read back, nothing of the open chunk; rosbags alone refuses the file."""

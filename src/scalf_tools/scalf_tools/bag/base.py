@@ -74,8 +74,9 @@ class Bag:
         """A rosbags message object of `msg`."""
         raise NotImplementedError
 
-    def raw_messages(self, topic: str) -> Iterator[BagMessage]:
-        """A topic's messages in file order, with MCAP publish_time and sequence."""
+    def raw_messages(self, topic: str | Iterable[str]) -> Iterator[BagMessage]:
+        """The messages of a topic (or of several, in one pass over the file) in file
+        order, with MCAP publish_time and sequence."""
         raise NotImplementedError
 
     @property

@@ -43,13 +43,14 @@ class RosbagsBag(Bag):
     def deserialize(self, msg: BagMessage) -> Any:
         return self._reader.deserialize(msg.data, msg.msgtype)
 
-    def raw_messages(self, topic: str) -> Iterator[BagMessage]:
+    def raw_messages(self, topic: str | Iterable[str]) -> Iterator[BagMessage]:
         from mcap.reader import make_reader
 
+        topics = [topic] if isinstance(topic, str) else list(topic)
         with open(mcap_file(self.path), "rb") as fh:
-            for schema, _, m in make_reader(fh).iter_messages(topics=[topic],
-                                                              log_time_order=False):
-                yield BagMessage(topic, schema.name if schema else "", m.log_time,
+            for schema, channel, m in make_reader(fh).iter_messages(topics=topics,
+                                                                    log_time_order=False):
+                yield BagMessage(channel.topic, schema.name if schema else "", m.log_time,
                                  bytes(m.data), m.publish_time, m.sequence)
 
     @property

@@ -232,10 +232,12 @@ class SalvagedBag(Bag):
     def deserialize(self, msg: BagMessage) -> Any:
         return self._store.deserialize_cdr(msg.data, msg.msgtype)
 
-    def raw_messages(self, topic: str) -> Iterator[BagMessage]:
+    def raw_messages(self, topic: str | Iterable[str]) -> Iterator[BagMessage]:
+        topics = {topic} if isinstance(topic, str) else set(topic)
         for cid, log_time, pub, seq, data in self.scan.messages:
-            if cid in self._types and self._types[cid][0] == topic:
-                yield BagMessage(topic, self._types[cid][1], log_time, data, pub, seq)
+            if cid in self._types and self._types[cid][0] in topics:
+                name, msgtype = self._types[cid][:2]
+                yield BagMessage(name, msgtype, log_time, data, pub, seq)
 
     @property
     def start_time(self) -> int:

@@ -188,16 +188,18 @@ def load_run(bag: Bag, latency_topics: tuple[str, ...] = (
     run.wall_publish_times = bool(topics.get("/joint_states")) and has_wall_publish_times(
         bag, "/joint_states")
     if run.wall_publish_times:
-        for topic in latency_topics:
-            if topics.get(topic):
-                run.pub_times[topic] = _publish_times_by_stamp(bag, topic)
+        run.pub_times = _publish_times_by_stamp(bag, [t for t in latency_topics
+                                                      if topics.get(t)])
     return run
 
 
-def _publish_times_by_stamp(bag: Bag, topic: str) -> dict[int, list[int]]:
-    """{header stamp (/clock: its value) [ns]: sorted publish_times [ns]} of a topic."""
-    out: dict[int, list[int]] = {}
-    for m in bag.raw_messages(topic):
+def _publish_times_by_stamp(bag: Bag, topics: list[str]) -> dict[str, dict[int, list[int]]]:
+    """Per topic, {header stamp (/clock: its value) [ns]: sorted publish_times [ns]}; one
+    pass over the bag for all of them."""
+    out: dict[str, dict[int, list[int]]] = {t: {} for t in topics}
+    if not topics:
+        return out
+    for m in bag.raw_messages(topics):
         data = m.data
         if len(data) >= 12 and data[:2] == b"\x00\x01":
             # Little-endian CDR: the header stamp (and Clock.clock) is the first field, right
@@ -208,10 +210,11 @@ def _publish_times_by_stamp(bag: Bag, topic: str) -> dict[int, list[int]]:
         else:
             o = bag.deserialize(m)
             stamp = (int(o.clock.sec) * 1_000_000_000 + int(o.clock.nanosec)
-                     if topic == "/clock" else _stamp(o))
-        out.setdefault(stamp, []).append(int(m.publish_time or 0))
-    for v in out.values():
-        v.sort()
+                     if m.topic == "/clock" else _stamp(o))
+        out[m.topic].setdefault(stamp, []).append(int(m.publish_time or 0))
+    for by_stamp in out.values():
+        for v in by_stamp.values():
+            v.sort()
     return out
 
 
