@@ -27,7 +27,9 @@ slope_30deg: >
   in-process harness: 11.548 m). With every lockstep topic transient local (0ccb909 to
   9ec582d) the robot fell on the down ramp at 33.5 s (10.14 m, 87 QP fallbacks); why the
   sensor hops changed the run is not explained yet (docs/robustness.md, "Late matches").
-  The other six rows of this table come from a run of that all-topics version.
+  Every row of this table now comes from one `scripts/results.sh --run` of 2026-12-24 (main
+  after 1f44930): the slope passes over ROS at 11.522 m, as session 7 measured after its
+  QoS change.
   Before session 5: 30 deg up and down passed at a 0.3 m/s command, to x = 11.56 m. Until session 3 it passed
   here only narrowly: the in-process harness fell on the down ramp at 0.25, 0.3 and 0.35 m/s
   (measured again in session 3: fell at 32.3 s, x = 9.7 m, at 0.3 m/s). The QP's friction
