@@ -37,7 +37,8 @@ from pathlib import Path
 from typing import Any
 
 ROOT = Path(__file__).resolve().parent.parent
-NODES = ("sim", "estimator", "vmc", "gait_fsm", "planner", "record", "runner")
+NODES = ("sim", "estimator", "vmc", "gait_fsm", "planner", "state_publisher", "record",
+         "runner")
 TARGETS = {"lockstep_rtf_500": 2.0, "qp_median_us": 15.0, "qp_p99_us": 50.0,
            "inprocess_rtf": 20.0, "realtime_missed_percent": 1.0}
 

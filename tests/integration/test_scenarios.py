@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 
 from harness import ROOT, next_domain_id
+from scalf_description.state_publisher_core import load_state_publisher_config
 from scalf_tools.evaluation.tf_check import check_bag
 
 RUNNER = ROOT / "scripts" / "run_scenario.sh"
@@ -61,10 +62,12 @@ def test_paper_scenario(name: str, checks: set[str], tmp_path: Path) -> None:
     for c in got.values():
         assert c["value"] is not None and c["limit"] is not None
     # The bag shows the robot: its /tf chain odom -> base_link -> every foot resolves at
-    # every tick with an estimate, equal to /odom and to the leg kinematics (issue 22).
+    # every tick the state publisher published (publish_frequency of the 500 Hz ticks, with
+    # no gap over 0.1 s), equal to /odom and to the leg kinematics (issue 22).
     tf = check_bag(tmp_path / name / "bag")
     print(f"tf_check: {tf.summary()}")
-    assert tf.passed and tf.ticks > 1000, tf.failures
+    share = load_state_publisher_config().publish_frequency / 500.0
+    assert tf.passed and tf.ticks >= 0.95 * share * tf.estimate_ticks > 300, tf.failures
 
 
 def test_failing_check_exits_1(tmp_path: Path) -> None:

@@ -137,7 +137,7 @@ def test_state_publisher_tf_matches_the_leg_kinematics(graph, probe) -> None:
         tree.add(m, static=False)
     checked = 0
     poses = []
-    for js in probe.snapshot("/joint_states")[::5]:
+    for js in probe.snapshot("/joint_states"):  # the ticks with /tf (publish_frequency)
         ns = js.header.stamp.sec * 10**9 + js.header.stamp.nanosec
         if ns not in tree.dynamic.get("rf_hip_link", {}) or ns < t_push * 1e9:
             continue

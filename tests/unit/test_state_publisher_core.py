@@ -22,6 +22,9 @@ def robot():
     return load_robot_params()
 
 
+EVERY = StatePublisherConfig(publish_frequency=0.0)  # /tf for every input
+
+
 def _compose(transforms, root, frame):
     """Pose (rotation, translation) of `frame` in `root` along the chain of `transforms`."""
     by_child = {t.child: t for t in transforms}
@@ -35,7 +38,7 @@ def _compose(transforms, root, frame):
 
 
 def test_composed_foot_transforms_equal_the_kinematics(robot):
-    core = StatePublisherCore(robot)
+    core = StatePublisherCore(robot, EVERY)
     kin = LegKinematics(robot)
     rng = np.random.default_rng(7)
     order = rng.permutation(len(JOINT_NAMES))  # a message's joint order need not be ours
@@ -78,7 +81,8 @@ def test_odom_and_ground_truth_poses_pass_through(robot):
     assert (g.parent, g.child, g.translation) == ("odom", "ground_truth/base_link",
                                                   (0.0, 1.0, 2.0))
     # configured frames
-    cfg = StatePublisherConfig(odom_frame="world", base_frame="torso", ground_truth_frame="")
+    cfg = StatePublisherConfig(odom_frame="world", base_frame="torso", ground_truth_frame="",
+                               publish_frequency=0.0)
     core = StatePublisherCore(robot, cfg)
     (t,) = core.odom_tick(5, p, q)
     assert (t.parent, t.child) == ("world", "torso")
@@ -88,7 +92,7 @@ def test_odom_and_ground_truth_poses_pass_through(robot):
 
 
 def test_a_repeated_stamp_is_not_published_again(robot):
-    core = StatePublisherCore(robot)
+    core = StatePublisherCore(robot, EVERY)
     assert core.joint_tick(10, JOINT_NAMES, robot.home_q) is not None
     assert core.joint_tick(10, JOINT_NAMES, robot.home_q) is None
     assert core.joint_tick(12, JOINT_NAMES, robot.home_q) is not None
@@ -96,6 +100,65 @@ def test_a_repeated_stamp_is_not_published_again(robot):
     assert core.odom_tick(10, *pose) is not None  # streams are separate
     assert core.odom_tick(10, *pose) is None
     assert core.ground_truth_tick(10, *pose) is not None
+
+
+def test_publish_frequency_keeps_the_first_tick_of_each_window(robot):
+    """At 50 Hz from 500 Hz inputs: one tick in ten, the same ticks for every stream, and
+    `due` answers before the input is passed without using up the tick."""
+    core = StatePublisherCore(robot)  # the default: 50 Hz
+    assert core.cfg.publish_frequency == 50.0
+    pose = ((0.0, 0.0, 0.8), (1.0, 0.0, 0.0, 0.0))
+    period = 2_000_000  # 500 Hz ticks [ns]
+    published = {"joints": [], "odom": [], "ground_truth": []}
+    for k in range(100):
+        ns = 1_000_000_000 + k * period
+        due = {s: core.due(s, ns) for s in published}
+        assert due == {s: core.due(s, ns) for s in published}  # asking records nothing
+        got = {"joints": core.joint_tick(ns, JOINT_NAMES, robot.home_q),
+               "odom": core.odom_tick(ns, *pose),
+               "ground_truth": core.ground_truth_tick(ns, *pose)}
+        for s, out in got.items():
+            assert (out is not None) == due[s], (s, k)
+            if out is not None:
+                published[s].append(k)
+    assert published["joints"] == list(range(0, 100, 10))
+    assert published["odom"] == published["ground_truth"] == published["joints"]
+    # a stream that starts mid-window waits for the window's tick: the estimate's first
+    # tick is rarely the joints'
+    late = StatePublisherCore(robot)
+    for k in range(30):
+        ns = k * period
+        assert late.joint_tick(ns, JOINT_NAMES, robot.home_q) is not None or k % 10
+        if k >= 7:
+            assert (late.odom_tick(ns, *pose) is not None) == (k in (10, 20)), k
+    # a re-sent tick is not due again; a stamp back in time (a restarted sim) is
+    last = 1_000_000_000 + 90 * period
+    assert not core.due("joints", last)
+    assert core.due("joints", 0) and core.joint_tick(0, JOINT_NAMES, robot.home_q)
+    # the stimulus mattered: with publish_frequency 0 every one of those ticks is due
+    every = StatePublisherCore(robot, EVERY)
+    assert all(every.joint_tick(1_000_000_000 + k * period, JOINT_NAMES, robot.home_q)
+               for k in range(100))
+
+
+def test_cdr_header_stamp_is_read_without_deserializing():
+    """scalf_description.cdr.header_stamp_ns against rclpy's serialization, both byte
+    orders' headers, and refused bytes."""
+    serialization = pytest.importorskip("rclpy.serialization")
+    from nav_msgs.msg import Odometry
+    from scalf_description.cdr import header_stamp_ns
+    from sensor_msgs.msg import JointState
+
+    for msg in (JointState(name=list(JOINT_NAMES), position=[0.5] * 12), Odometry()):
+        msg.header.stamp.sec, msg.header.stamp.nanosec = 1234, 567_000_001
+        msg.header.frame_id = "odom"
+        data = serialization.serialize_message(msg)
+        assert header_stamp_ns(data) == 1234 * 10**9 + 567_000_001
+    big = bytes([0, 0, 0, 0]) + (7).to_bytes(4, "big") + (9).to_bytes(4, "big")
+    assert header_stamp_ns(big) == 7 * 10**9 + 9
+    for bad in (b"", data[:8], bytes([0, 7]) + data[2:]):
+        with pytest.raises(ValueError, match="not a CDR message"):
+            header_stamp_ns(bad)
 
 
 def test_bad_joint_states_and_poses_are_refused(robot):
@@ -139,6 +202,9 @@ def test_config_file_matches_the_defaults_and_bad_values_are_refused():
         StatePublisherConfig(base_frame="")
     with pytest.raises(ValueError, match="must differ"):
         StatePublisherConfig(ground_truth_frame="base_link")
+    for bad in (-1.0, float("nan"), float("inf"), "50", True):
+        with pytest.raises(ValueError, match="publish_frequency"):
+            StatePublisherConfig(publish_frequency=bad)
 
 
 def test_tf_message_filler_converts_the_quaternion_order():

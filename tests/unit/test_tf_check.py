@@ -40,9 +40,10 @@ def _ts(T, ns: int, parent: str, child: str, p, q):
 
 
 def _write(reg: TypeRegistry, path: Path, foot_offset: float = 0.0, odom_offset: float = 0.0,
-           drop_tf_tick: int | None = None) -> None:
+           drop_tf_ticks: range = range(0), legless_tf_tick: int | None = None) -> None:
     """A bag of TICKS ticks: /joint_states, /odom, and /tf with odom -> base_link and a
-    two-link chain base_link -> <leg>_knee_frame (moving) -> <leg>_foot (static)."""
+    two-link chain base_link -> <leg>_knee_frame (moving) -> <leg>_foot (static); no /tf at
+    the ticks `drop_tf_ticks`, only odom -> base_link at `legless_tf_tick`."""
     T = reg.store.types
     robot = load_robot_params()
     kin = LegKinematics(robot)
@@ -76,10 +77,10 @@ def _write(reg: TypeRegistry, path: Path, foot_offset: float = 0.0, odom_offset:
                      twist=T["geometry_msgs/msg/TwistWithCovariance"](twist=twist,
                                                                       covariance=np.zeros(36)))
         w.write("/odom", ns, bytes(reg.store.serialize_cdr(od, ODOM)))
-        if k == drop_tf_tick:
+        if k in drop_tf_ticks:
             continue
         tfs = [_ts(T, ns, "odom", "base_link", pos, quat)]
-        for i, leg in enumerate(LEG_NAMES):
+        for i, leg in enumerate(LEG_NAMES if k != legless_tf_tick else ()):
             rot = np.array([np.sin(0.2 * i), 0.0, 0.0, np.cos(0.2 * i)])  # about x
             # knee_frame pose in base_link such that knee_frame * split = the kinematics foot
             target = feet[i] + (np.array([foot_offset, 0, 0]) if i == 2 else 0.0)
@@ -93,15 +94,33 @@ def test_a_consistent_bag_passes(reg: TypeRegistry, tmp_path: Path) -> None:
     _write(reg, tmp_path / "ok")
     rep = check_bag(tmp_path / "ok")
     assert rep.passed, rep.failures
-    assert rep.ticks == TICKS and rep.unresolved == 0
+    assert rep.ticks == rep.estimate_ticks == TICKS and rep.unresolved == 0
+    assert rep.max_gap_s == pytest.approx(0.002)
     assert rep.max_foot_error_m < 1e-9 and rep.max_odom_error_m < 1e-12
 
 
-@pytest.mark.parametrize("kind", ["foot", "odom", "drop"])
+def test_ticks_without_tf_are_skipped_up_to_max_gap(reg: TypeRegistry, tmp_path: Path,
+                                                    capsys) -> None:
+    """/tf at a lower rate than the estimate (the state publisher's publish_frequency):
+    the ticks without it are not checked, until a gap is longer than max_gap."""
+    _write(reg, tmp_path / "gap", drop_tf_ticks=range(5, 12))  # ticks 4 -> 12: 16 ms
+    rep = check_bag(tmp_path / "gap", max_gap=0.02)
+    assert rep.passed, rep.failures
+    assert (rep.ticks, rep.estimate_ticks) == (TICKS - 7, TICKS)
+    assert rep.max_gap_s == pytest.approx(0.016)
+    rep = check_bag(tmp_path / "gap", max_gap=0.01)
+    assert not rep.passed and rep.failing_ticks == 0
+    assert rep.failures == ["no /tf of odom -> base_link from t = 0.008 s to 0.024 s "
+                            "(0.016 s > max_gap 0.01 s)"]
+    assert main([str(tmp_path / "gap"), "--max-gap", "0.01"]) == 1
+    assert "tf_check: FAILED" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("kind", ["foot", "odom", "legless"])
 def test_a_wrong_or_missing_transform_fails(reg: TypeRegistry, tmp_path: Path,
                                             kind: str, capsys) -> None:
     args = {"foot": {"foot_offset": 1e-5}, "odom": {"odom_offset": 1e-5},
-            "drop": {"drop_tf_tick": 7}}[kind]
+            "legless": {"legless_tf_tick": 7}}[kind]
     _write(reg, tmp_path / kind, **args)
     rep = check_bag(tmp_path / kind)
     assert not rep.passed
@@ -112,7 +131,7 @@ def test_a_wrong_or_missing_transform_fails(reg: TypeRegistry, tmp_path: Path,
         assert rep.failing_ticks == TICKS and "differs from /odom" in rep.failures[0]
     else:
         assert rep.failing_ticks == 1 and rep.unresolved == 1
-        assert rep.failures == ["t = 0.014 s: no transform to 'base_link' at 0.014 s"]
+        assert rep.failures == ["t = 0.014 s: no transform to 'rf_knee_frame' at 0.014 s"]
     assert main([str(tmp_path / kind)]) == 1
     assert "tf_check: FAILED" in capsys.readouterr().out
 

@@ -5,10 +5,14 @@
   robot parameter file, published once at start.
 - /tf_static (tf2_msgs/TFMessage, transient local, depth 1): every fixed joint (feet,
   imu_link, range_link), once at start.
-- /tf: per /joint_states message the 12 joints' parent -> child transforms, per /odom
-  (the estimate) odom -> base_link, and with `ground_truth_frame` set, per
-  /ground_truth/odom odom -> that frame (sim evaluation only); each with its input's stamp.
-  A re-sent tick (same stamp) is not published again.
+- /tf: from /joint_states the 12 joints' parent -> child transforms, from /odom (the
+  estimate) odom -> base_link, and with `ground_truth_frame` set, from /ground_truth/odom
+  odom -> that frame (sim evaluation only); each with its input's stamp, at most
+  `publish_frequency` per stream (by stamp: the first input of each window, the same tick
+  for the three; 0 = every input), as robot_state_publisher's parameter of that name. A
+  re-sent tick (same stamp) is not published again. The inputs are taken as CDR bytes
+  (`raw=True`) and only the published ones are deserialized: at 500 Hz and 50 Hz, nine in
+  ten are not.
 
 A /joint_states message without the 12 joints, with non-finite positions, or a pose that is
 not finite is skipped, with one warning per kind of problem.
@@ -16,13 +20,17 @@ not finite is skipped, with one warning per kind of problem.
 
 from __future__ import annotations
 
+from typing import Callable
+
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from tf2_msgs.msg import TFMessage
 
+from scalf_description.cdr import header_stamp_ns
 from scalf_description.ros_params import (
     ConfigError, declare_all, declare_dataclass, load_robot, robot_params_param, run_node,
     share_file, spin_events, stamp_to_ns)
@@ -33,9 +41,10 @@ from scalf_description.tf_convert import TfMessageFiller, odometry_pose
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-# /tf carries three messages per tick (joints, odom, ground truth): 1500 keeps 500 ticks (1 s
-# of sim time at 500 Hz) for a reader that falls behind, such as the recorder on a loaded
-# machine; with 100 (33 ticks) a recorder stall lost /tf ticks from a bag (docs/recording.md).
+# /tf carries up to three messages per tick (joints, odom, ground truth): 1500 keeps 500
+# ticks (1 s of sim time at 500 Hz with publish_frequency 0, 10 s at 50 Hz) for a reader
+# that falls behind, such as the recorder on a loaded machine; with 100 (33 ticks at 500 Hz)
+# a recorder stall lost /tf ticks from a bag (docs/recording.md).
 TF_QOS = QoSProfile(depth=1500, reliability=ReliabilityPolicy.RELIABLE)
 
 
@@ -47,7 +56,8 @@ class StatePublisherNode(Node):
         self.p = declare_all(self, [robot_params_param()])
         robot = load_robot(self.p["robot_params_file"])
         cfg = declare_dataclass(self, StatePublisherConfig,
-                                share_file("scalf_description", "config/state_publisher.yaml"))
+                                share_file("scalf_description", "config/state_publisher.yaml"),
+                                {"publish_frequency": (0.0, 10000.0)})
         try:
             self.core = StatePublisherCore(robot, cfg)
         except ValueError as exc:
@@ -61,14 +71,31 @@ class StatePublisherNode(Node):
         self.pub_description.publish(String(data=self.core.urdf))
         self.pub_static.publish(TfMessageFiller().fill(self.core.static_transforms(),
                                                        self.get_clock().now().to_msg()))
-        self.create_subscription(JointState, "/joint_states", self._on_joints, RELIABLE)
-        self.create_subscription(Odometry, "/odom", self._on_odom, RELIABLE)
+        self._take(JointState, "/joint_states", "joints", self._on_joints)
+        self._take(Odometry, "/odom", "odom", self._on_odom)
         if cfg.ground_truth_frame:
-            self.create_subscription(Odometry, "/ground_truth/odom", self._on_gt, RELIABLE)
+            self._take(Odometry, "/ground_truth/odom", "ground_truth", self._on_gt)
+        rate = (f"at most {cfg.publish_frequency:g} Hz each" if cfg.publish_frequency > 0.0
+                else "every input")
         self.get_logger().info(
             f"robot '{robot.name}': {len(self.core.tree.links)} links, "
             f"{len(self.core.static_transforms())} static transforms; /tf from /joint_states, "
-            f"/odom{' and /ground_truth/odom' if cfg.ground_truth_frame else ''}")
+            f"/odom{' and /ground_truth/odom' if cfg.ground_truth_frame else ''}, {rate}")
+
+    def _take(self, msg_type: type, topic: str, stream: str,
+              callback: Callable[[object], None]) -> None:
+        """Subscribe to `topic` as CDR bytes; deserialize and pass on the messages the core
+        will publish (`StatePublisherCore.due`), drop the others unread."""
+        def on_raw(data: bytes) -> None:
+            try:
+                due = self.core.due(stream, header_stamp_ns(data))
+            except ValueError as exc:
+                self._warn_once(f"{topic}:cdr", f"{topic}: {exc}")
+                return
+            if due:
+                callback(deserialize_message(data, msg_type))
+
+        self.create_subscription(msg_type, topic, on_raw, RELIABLE, raw=True)
 
     def _warn_once(self, key: str, text: str) -> None:
         if key not in self.warned:

@@ -1,11 +1,15 @@
 """Check a bag's /tf against the robot: `python -m scalf_tools.evaluation.tf_check BAG`.
 
-For every tick with an estimate (each /odom stamp; the sim re-sends tick 0, repeated stamps
-count once) the chain odom -> base_link -> every foot must resolve from that tick's /tf
-transforms (looked up by exact `header.stamp`, no interpolation) and /tf_static. Then
-odom -> base_link must equal /odom's pose, and base_link -> foot the leg kinematics
-(`scalf_description.kinematics`, from robot.yaml, not from the URDF) of that tick's
-/joint_states, both to `tol` (1e-6 m; rotations to 1e-6 as a quaternion distance).
+The state publisher publishes /tf at its `publish_frequency` (50 Hz: one tick in ten at
+500 Hz). For every tick with an estimate (an /odom stamp; the sim re-sends tick 0, repeated
+stamps count once) that has an odom -> base_link transform on /tf, the chain odom ->
+base_link -> every foot must resolve from that tick's /tf transforms (looked up by exact
+`header.stamp`, no interpolation) and /tf_static. Then odom -> base_link must equal /odom's
+pose, and base_link -> foot the leg kinematics (`scalf_description.kinematics`, from
+robot.yaml, not from the URDF) of that tick's /joint_states, both to `tol` (1e-6 m;
+rotations to 1e-6 as a quaternion distance). And /tf must cover the estimate: from the
+first /odom stamp to the last, no stretch longer than `max_gap` (0.1 s of sim time) has
+no checked tick.
 
 No rclpy: the bag is read with `scalf_tools.bag.open_bag`. Exit status: 0 every tick passes,
 1 a tick fails (the first few are listed), 2 a bag that cannot be checked (no /tf, no /odom).
@@ -105,7 +109,9 @@ class TfTree:
 class TfReport:
     """The outcome of a check."""
 
-    ticks: int = 0
+    ticks: int = 0           # ticks with an estimate and odom -> base_link on /tf: checked
+    estimate_ticks: int = 0  # ticks with an estimate (/odom stamps)
+    max_gap_s: float = 0.0   # longest stretch of the estimate without a checked tick [s]
     unresolved: int = 0
     max_odom_error_m: float = 0.0
     max_odom_rot_error: float = 0.0
@@ -119,7 +125,8 @@ class TfReport:
         return self.ticks > 0 and not self.failures
 
     def summary(self) -> str:
-        return (f"{self.ticks} ticks with an estimate: {self.failing_ticks} failed, "
+        return (f"{self.ticks} of {self.estimate_ticks} ticks with an estimate have /tf "
+                f"(longest gap {self.max_gap_s:.3f} s): {self.failing_ticks} failed, "
                 f"{self.unresolved} unresolved, "
                 f"{self.no_joint_state} without /joint_states; odom -> base_link vs /odom "
                 f"max {self.max_odom_error_m:.3g} m (rotation {self.max_odom_rot_error:.3g}); "
@@ -128,7 +135,8 @@ class TfReport:
 
 def check_bag(path: str | Path, tol: float = 1e-6, robot_yaml: str | None = None,
               feet: tuple[str, ...] = tuple(f"{leg}_foot" for leg in LEG_NAMES),
-              odom_frame: str = "odom", base_frame: str = "base_link") -> TfReport:
+              odom_frame: str = "odom", base_frame: str = "base_link",
+              max_gap: float = 0.1) -> TfReport:
     """Check the /tf of the bag at `path` (see the module docstring). Raises BagError."""
     kin = LegKinematics(load_robot_params(robot_yaml))
     bag = open_bag(path, quiet=True)
@@ -154,8 +162,18 @@ def check_bag(path: str | Path, tol: float = 1e-6, robot_yaml: str | None = None
         bag.close()
     if not odom:
         raise BagError(f"{path}: the bag has no /odom message")
-    rep = TfReport()
-    for stamp in sorted(odom):
+    rep = TfReport(estimate_ticks=len(odom))
+    stamps = sorted(odom)
+    with_tf = [ns for ns in stamps if ns in tree.dynamic.get(base_frame, {})]
+    edges = [stamps[0]] + with_tf + [stamps[-1]]
+    gaps = [(b - a, a, b) for a, b in zip(edges, edges[1:])]
+    gap, gap_from, gap_to = max(gaps)
+    rep.max_gap_s = gap * 1e-9
+    if rep.max_gap_s > max_gap:
+        rep.failures.append(f"no /tf of {odom_frame} -> {base_frame} from t = "
+                            f"{gap_from * 1e-9:.3f} s to {gap_to * 1e-9:.3f} s "
+                            f"({rep.max_gap_s:.3f} s > max_gap {max_gap:g} s)")
+    for stamp in with_tf:
         rep.ticks += 1
         fails: list[str] = []
         try:
@@ -197,9 +215,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("bag", help="bag directory or .mcap file")
     ap.add_argument("--tol", type=float, default=1e-6, help="position tolerance [m]")
     ap.add_argument("--robot", default=None, help="robot.yaml (default: the installed one)")
+    ap.add_argument("--max-gap", type=float, default=0.1,
+                    help="longest stretch of the estimate without /tf [s, sim]")
     args = ap.parse_args(argv)
     try:
-        rep = check_bag(args.bag, args.tol, args.robot)
+        rep = check_bag(args.bag, args.tol, args.robot, max_gap=args.max_gap)
     except (BagError, ValueError) as exc:
         print(f"tf_check: {exc}", file=sys.stderr)
         return 2
