@@ -7,7 +7,9 @@ No DDS: per message type, the time [us] to build and fill a Python message objec
 a node does (sequences from Python lists, from array.array and from numpy arrays), to
 serialize it to CDR (rclpy.serialization: the C conversion from Python plus the CDR
 encoding that publish() does before the DDS write) and to deserialize it (what a typed
-subscription does after the take). Prints a Markdown table (docs/benchmarks.md).
+subscription does after the take), and for comparison to deserialize the same bytes with
+rosbags (the bag tools' pure-Python CDR decoder, into its own dataclasses: a candidate for
+`raw=True` subscriptions). Prints a Markdown table (docs/benchmarks_reading.md).
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from geometry_msgs.msg import Point, Vector3
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 from scalf_msgs.msg import FootContacts, GaitState, LegTargets, TorsoState
+from scalf_tools.bag.typesupport import TypeRegistry
 
 NAMES = [f"{leg}_{j}" for leg in ("rf", "lf", "rh", "lh")
          for j in ("hip_roll", "hip_pitch", "knee")]
@@ -139,15 +142,22 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--n", type=int, default=20000, help="calls per measurement")
     a = ap.parse_args(argv)
+    reg = TypeRegistry()
     print("| message, how its fields are filled | build + fill [us] | serialize [us] | "
-          "deserialize [us] | CDR bytes |\n|---|---|---|---|---|")
+          "deserialize [us] | deserialize, rosbags [us] | CDR bytes |\n"
+          "|---|---|---|---|---|---|")
     for name, build in BUILDERS.items():
         msg = build()
         data = serialize_message(msg)
+        cls = type(msg)
+        typename = f"{cls.__module__.split('.')[0]}/msg/{cls.__name__}"
+        reg.definition(typename)
         t_build = _us(build, a.n)
         t_ser = _us(lambda: serialize_message(msg), a.n)
-        t_de = _us(lambda: deserialize_message(data, type(msg)), a.n)
-        print(f"| {name} | {t_build:.1f} | {t_ser:.1f} | {t_de:.1f} | {len(data)} |")
+        t_de = _us(lambda: deserialize_message(data, cls), a.n)
+        t_rb = _us(lambda: reg.store.deserialize_cdr(data, typename), a.n)
+        print(f"| {name} | {t_build:.1f} | {t_ser:.1f} | {t_de:.1f} | {t_rb:.1f} | "
+              f"{len(data)} |")
     return 0
 
 

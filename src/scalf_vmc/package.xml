@@ -13,6 +13,9 @@
 
   <exec_depend>scalf_description</exec_depend>
   <exec_depend>scalf_msgs</exec_depend>
+  <!-- the /gait_state and /leg_targets converters live with their core types -->
+  <exec_depend>scalf_gait_fsm</exec_depend>
+  <exec_depend>scalf_planner</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

@@ -7,6 +7,7 @@ import numpy as np
 from nav_msgs.msg import Odometry
 
 from graph_helpers import QOS, Operator, estimator_errors, ns_of, start_full_graph
+from harness import wait_for
 from scalf_msgs.msg import FootContacts, GaitRequest, GaitState, TorsoState
 
 
@@ -111,3 +112,51 @@ def test_early_touchdown_on_a_block(graph, probe) -> None:
     print(f"early touch-downs (t, leg, swing phase at contact): {early}")
     assert any(leg == 0 for _, leg, _ in early), "RF never touched down early on the block"
     _no_fall(op.window(0.5, 6.0))
+
+
+def test_in_process_harness_matches_ros_in_trot(graph, probe) -> None:
+    """Stand, then trot at 0.8 m/s with the gait FSM and the planner in the loop: the
+    in-process harness, given the request and the command at the ticks the FSM applied them
+    over ROS, gives the ROS torso trajectory bit for bit (the /gait_state and /leg_targets
+    converters and the VMC's gait-input step are the nodes' own)."""
+    from scalf_tools.inprocess import InProcessHarness
+
+    op = Operator(probe)
+    probe.subscribe("/gait_state", GaitState, QOS)
+    start_full_graph(graph)
+    op.wait_until(0.5, 60.0)
+    op.gait(GaitRequest.TROT)
+    wait_for(lambda: getattr(probe.last("/gait_state"), "gait", None) == GaitState.TROT,
+             60.0, "the FSM in trot")
+    op.wait_until(op.clock() + 0.2)
+    op.cmd(0.8)
+    op.wait_until(4.0)
+    gait = sorted({ns_of(m): m for m in probe.snapshot("/gait_state")}.items())
+    k_req = next(k for k, m in gait if m.requested == GaitState.TROT)
+    k_cmd = next(k for k, m in gait if m.cmd_vel.linear.x > 0.0)
+    gt = {ns_of(m): m for m in probe.snapshot("/ground_truth/odom")}
+    h = InProcessHarness(spawn="stand")
+    h.request = "stand"   # the FSM's initial_request, as the in-process scenario runner
+    ros, local, ticks = [], [], []
+    for _ in range(2000):
+        k = h.tick_index * h.period_ns
+        if k == k_req:
+            h.request = "trot"
+        if k == k_cmd:
+            h.cmd_vel = (0.8, 0.0, 0.0)
+        log = h.tick()
+        if k in gt:
+            p = gt[k].pose.pose.position
+            ros.append((p.x, p.y, p.z))
+            local.append(log.gt_position)
+            ticks.append(k)
+    ros_a, local_a = np.array(ros), np.array(local)
+    diff = np.abs(ros_a - local_a).max(axis=1)
+    moved = float(ros_a[-1, 0] - ros_a[0, 0])
+    first = ticks[int(np.argmax(diff > 1e-9))] * 1e-9 if (diff > 1e-9).any() else None
+    print(f"trot in-process vs ROS over {len(ros)} ticks (request at {k_req * 1e-9:.3f} s, "
+          f"command at {k_cmd * 1e-9:.3f} s): moved {moved:.3f} m, max torso position "
+          f"difference {diff.max():.3e} m, first over 1e-9 m at {first} s")
+    assert len(ros) >= 1900
+    assert moved > 1.0, "the stimulus: the robot trotted forward"
+    assert diff.max() < 1e-6

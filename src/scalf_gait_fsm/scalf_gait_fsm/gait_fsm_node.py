@@ -36,6 +36,7 @@ from scalf_description.liveliness import publisher_matches, watch
 from scalf_description.ros_params import (
     LOCKSTEP_QOS, ConfigError, P, declare_all, declare_dataclass, load_robot,
     robot_params_param, run_node, share_file, spin_events, stamp_to_ns)
+from scalf_gait_fsm.gait_state_msg import fill_gait_state_msg
 from scalf_gait_fsm.gait_core import (
     Gait, GaitFsm, GaitFsmConfig, GaitRequest as Req, OdomState)
 from scalf_gait_fsm.terrain_ahead import TerrainAhead, TerrainAheadConfig, TerrainReading
@@ -78,26 +79,6 @@ def odom_state(ts: TorsoState, terrain: TerrainReading | None = None,
 def _fmt(cmd: tuple[float, float, float]) -> str:
     """(vx, vy, wz) for a log line."""
     return "(" + ", ".join(f"{v:g}" for v in cmd) + ")"
-
-
-def fill_gait_state(msg: GaitState, gs) -> GaitState:
-    """Copy a core GaitState into the message (stamp not set here)."""
-    msg.gait = int(gs.gait)
-    msg.requested = int(gs.requested)
-    msg.step_frequency = float(gs.step_frequency)
-    msg.t_stand, msg.t_swing, msg.t_sky = float(gs.t_stand), float(gs.t_swing), float(gs.t_sky)
-    msg.v_takeoff, msg.v_touchdown = float(gs.v_takeoff), float(gs.v_touchdown)
-    msg.cycle_phase = float(gs.cycle_phase)
-    msg.stance = [bool(s) for s in gs.stance]
-    msg.leg_phase = [float(x) for x in gs.leg_phase]
-    msg.gain_ramp = [float(x) for x in gs.gain_ramp]
-    msg.transition_in_progress = bool(gs.transition_in_progress)
-    msg.transition_reason = str(gs.transition_reason)
-    msg.cmd_vel.linear.x, msg.cmd_vel.linear.y = float(gs.cmd_vel[0]), float(gs.cmd_vel[1])
-    msg.cmd_vel.angular.z = float(gs.cmd_vel[2])
-    msg.fallen = bool(gs.fallen)
-    msg.fall_reason = str(gs.fall_reason)
-    return msg
 
 
 class GaitFsmNode(Node):
@@ -266,7 +247,7 @@ class GaitFsmNode(Node):
             self.last_reason = key
             self.get_logger().info(f"gait {int(gs.gait)}: {gs.transition_reason}")
         self.msg.header.stamp = odom.header.stamp
-        self.pub.publish(fill_gait_state(self.msg, gs))
+        self.pub.publish(fill_gait_state_msg(self.msg, gs))
 
 
 def main(args: list[str] | None = None) -> None:

@@ -7,8 +7,6 @@ them at tick k+1.
 
 from __future__ import annotations
 
-from types import SimpleNamespace
-
 import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -20,38 +18,10 @@ from scalf_description.ros_params import (
     LOCKSTEP_QOS, ConfigError, declare_all, declare_dataclass, load_robot, robot_params_param,
     run_node, share_file, spin_events, stamp_to_ns)
 from scalf_gait_fsm.gait_fsm_node import odom_state
+from scalf_gait_fsm.gait_state_msg import gait_state_from_msg
 from scalf_msgs.msg import GaitState, LegTargets, TorsoState
+from scalf_planner.leg_targets_msg import fill_leg_targets_msg
 from scalf_planner.planner_core import PlannerConfig, PlannerCore
-
-
-
-def gait_state_view(msg: GaitState, t: float) -> SimpleNamespace:
-    """The fields of a GaitState message the planner core reads, as plain Python values."""
-    c = msg.cmd_vel
-    return SimpleNamespace(
-        t=t, gait=int(msg.gait), requested=int(msg.requested),
-        step_frequency=float(msg.step_frequency), t_stand=float(msg.t_stand),
-        t_swing=float(msg.t_swing), t_sky=float(msg.t_sky), v_takeoff=float(msg.v_takeoff),
-        v_touchdown=float(msg.v_touchdown), cycle_phase=float(msg.cycle_phase),
-        stance=tuple(bool(s) for s in msg.stance),
-        leg_phase=tuple(float(x) for x in msg.leg_phase),
-        gain_ramp=tuple(float(x) for x in msg.gain_ramp),
-        transition_in_progress=bool(msg.transition_in_progress),
-        transition_reason=str(msg.transition_reason),
-        cmd_vel=(float(c.linear.x), float(c.linear.y), float(c.angular.z)))
-
-
-def fill_leg_targets(msg: LegTargets, lt) -> LegTargets:
-    """Copy core LegTargets into the message (stamp not set here)."""
-    msg.swing = [bool(s) for s in lt.swing]
-    for i in range(4):
-        p, v = msg.foot_position[i], msg.foot_velocity[i]
-        p.x, p.y, p.z = (float(x) for x in lt.foot_position[i])
-        v.x, v.y, v.z = (float(x) for x in lt.foot_velocity[i])
-    msg.height, msg.height_rate = float(lt.height), float(lt.height_rate)
-    msg.vx, msg.vy, msg.yaw_rate = float(lt.vx), float(lt.vy), float(lt.yaw_rate)
-    msg.roll, msg.pitch = float(lt.roll), float(lt.pitch)
-    return msg
 
 
 class PlannerNode(Node):
@@ -109,10 +79,10 @@ class PlannerNode(Node):
             for k in [k for k in buf if k < ns]:
                 del buf[k]
         self.last_ns = ns
-        lt = self.core.step(gait_state_view(gait, ns * 1e-9),
+        lt = self.core.step(gait_state_from_msg(gait, ns * 1e-9),
                             odom_state(odom, None, self._feet_body(js)))
         self.msg.header.stamp = gait.header.stamp
-        self.pub.publish(fill_leg_targets(self.msg, lt))
+        self.pub.publish(fill_leg_targets_msg(self.msg, lt))
 
 
 def main(args: list[str] | None = None) -> None:

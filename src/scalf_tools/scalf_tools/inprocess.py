@@ -9,8 +9,10 @@ The data flow is the ROS graph's, tick for tick (docs/architecture.md, "Timing")
              targets_k = planner(gait_k, est_k)
              sim.step(tau_k)
 
-The values cross the same conversions the nodes apply (`scalf_vmc.bridge`), so a run here
-and the same run over ROS give the same trajectory. Used for tuning and fast tests.
+The values cross the same conversions the nodes apply (`scalf_vmc.bridge`; /gait_state and
+/leg_targets through their message converters both ways, `scalf_gait_fsm.gait_state_msg` and
+`scalf_planner.leg_targets_msg`, then the VMC's `scalf_vmc.gait_inputs`), so a run here and
+the same run over ROS give the same trajectory. Used for tuning and fast tests.
 """
 
 from __future__ import annotations
@@ -24,14 +26,17 @@ import numpy as np
 from scalf_description.params import RobotParams, load_robot_params
 from scalf_description.kinematics import LegKinematics
 from scalf_gait_fsm.gait_core import GaitFsm, OdomState, load_gait_fsm_config
+from scalf_gait_fsm.gait_state_msg import fill_gait_state_msg, gait_state_from_msg
+from scalf_msgs.msg import GaitState as GaitStateMsg, LegTargets as LegTargetsMsg
 from scalf_gait_fsm.terrain_ahead import TerrainAhead, load_terrain_ahead_config
+from scalf_planner.leg_targets_msg import fill_leg_targets_msg, leg_targets_from_msg
 from scalf_planner.planner_core import PlannerCore, load_planner_config
 from scalf_estimator.estimator_core import (
     ContactDebounce, EstimatorCore, contact_trust, load_estimator_config)
 from scalf_sim.profile import SimProfile, load_profile
 from scalf_sim.sim_core import SimCore
-from scalf_vmc.bridge import (
-    FallResponse, StandSupervisor, torso_state_from_estimate, velocity_force_scale)
+from scalf_vmc.bridge import FallResponse, StandSupervisor, torso_state_from_estimate
+from scalf_vmc.gait_inputs import VmcGaitInputs
 from scalf_vmc.interfaces import LegTargets, TorsoTargets
 from scalf_vmc.vmc_core import VmcCore, load_vmc_gains
 
@@ -95,23 +100,20 @@ class InProcessHarness:
         self._request_sent: str | None = None  # passed to the FSM once per change, as the
         # node passes each /gait_request message once
         self.cmd_vel = (0.0, 0.0, 0.0)
-        self.gait = None      # gait state of the previous tick
-        self.targets = None   # leg targets of the previous tick
+        self.gait = None      # gait state of the previous tick (the FSM's output)
+        self.targets = None   # leg targets of the previous tick (the planner's output)
+        self.gait_wire = None     # the same after their message converters (tick)
+        self.targets_wire = None
+        self._gait_msg, self._targets_msg = GaitStateMsg(), LegTargetsMsg()
+        self.vmc_gait_inputs = VmcGaitInputs()
 
     def _vmc_gait_inputs(self) -> tuple[tuple[bool, ...], LegTargets | None,
                                         TorsoTargets | None]:
-        """What the VMC node makes of /gait_state and /leg_targets of tick k-1."""
+        """What the VMC node makes of /gait_state and /leg_targets of tick k-1 (the same
+        `VmcGaitInputs` on the same converted messages)."""
         if self.gait is None or self.targets is None:
             return (True,) * 4, None, self.torso_targets
-        m = self.targets
-        legs = LegTargets(position=np.array(m.foot_position, dtype=float),
-                          velocity=np.array(m.foot_velocity, dtype=float))
-        torso = TorsoTargets(height=m.height, height_rate=m.height_rate, vx=m.vx, vy=m.vy,
-                             roll=m.roll, pitch=m.pitch, yaw_rate=m.yaw_rate,
-                             velocity_force_scale=velocity_force_scale(
-                                 self.gait.step_frequency, self.gait.t_stand))
-        return (tuple(bool(s) for s in self.gait.stance), legs if any(m.swing) else None,
-                torso)
+        return self.vmc_gait_inputs(self.gait_wire, self.targets_wire)
 
     def push(self, t: float, force: np.ndarray, duration: float,
              torque: np.ndarray | None = None) -> None:
@@ -165,7 +167,13 @@ class InProcessHarness:
             self.gait = self.fsm.step(t, dt, tuple(bool(c) for c in contacts.contact),
                                       request, self.cmd_vel, odom)
             odom.feet_body = self.kin.foot_in_body_all(q)
-            self.targets = self.planner.step(self.gait, odom)
+            # the planner and the VMC see these as their subscribers do: each through its
+            # message converter, both ways (what a message does not carry is lost here too)
+            self.gait_wire = gait_state_from_msg(fill_gait_state_msg(self._gait_msg, self.gait),
+                                                 t)
+            self.targets = self.planner.step(self.gait_wire, odom)
+            self.targets_wire = leg_targets_from_msg(
+                fill_leg_targets_msg(self._targets_msg, self.targets), t)
         for when, force, duration, torque in [p for p in self.pushes if p[0] <= t_ns]:
             self.sim.apply_disturbance(force, torque, duration)
         self.pushes = [p for p in self.pushes if p[0] > t_ns]

@@ -60,9 +60,11 @@ from scalf_description.params import JOINT_NAMES, joint_order
 from scalf_description.ros_params import (
     LOCKSTEP_QOS, ConfigError, P, declare_all, declare_nested, load_robot,
     load_ros_params_section, robot_params_param, run_node, share_file, spin_events, stamp_to_ns)
+from scalf_gait_fsm.gait_state_msg import gait_state_from_msg
 from scalf_msgs.msg import ForceDistribution, GaitState, LegTargets as LegTargetsMsg, TorsoState
-from scalf_vmc.bridge import (
-    FallResponse, StandSupervisor, torso_state_from_estimate, velocity_force_scale)
+from scalf_planner.leg_targets_msg import leg_targets_from_msg
+from scalf_vmc.bridge import FallResponse, StandSupervisor, torso_state_from_estimate
+from scalf_vmc.gait_inputs import ALL_STANCE, VmcGaitInputs
 from scalf_vmc.interfaces import LegTargets, TorsoTargets, rp_matrix
 from scalf_vmc.vmc_core import VmcCore, vmc_gains_from_dict
 
@@ -147,8 +149,7 @@ class VmcNode(Node):
         self.gait_hold = False              # hold a stand until /gait_state reports STAND
         self.qp_fail_ns = (int(round(self.p["test_qp_fail_at"] * 1e9))
                            if self.p["test_qp_fail_ticks"] > 0 else None)
-        self.leg_targets = LegTargets(position=np.zeros((4, 3)), velocity=np.zeros((4, 3)))
-        self.torso_targets = TorsoTargets()
+        self.gait_inputs = VmcGaitInputs()
         self.cmd = JointState()
         self.cmd.name = list(JOINT_NAMES)
         self.wrench = WrenchStamped()
@@ -393,46 +394,35 @@ class VmcNode(Node):
 
     def _gait_view(self, ns: int) -> tuple[tuple[bool, ...], LegTargets | None,
                                            TorsoTargets | None]:
-        """Stance mask and targets from the gait inputs, or a stand if missing/stale (or
-        after joining a running graph, until /gait_state reports STAND)."""
-        stance: tuple[bool, ...] = (True,) * 4
-        legs: LegTargets | None = None
-        torso: TorsoTargets | None = None
+        """Stance mask and targets from the gait inputs (`VmcGaitInputs`, as the in-process
+        harness), or a stand if missing/stale (or after joining a running graph, until
+        /gait_state reports STAND). ValueError for a /gait_state the converter refuses."""
         self._pick_gait_inputs(ns)
+        gait = targets = None
         if self.gait is not None:
             if self._stale("/gait_state", self.gait, ns):
                 self._report_stale("/gait_state")
             else:
                 self._report_fresh("/gait_state")
-                stance = tuple(bool(s) for s in self.gait.stance)
                 if self.gait_hold and self.gait.gait == GaitState.STAND and \
                         not self.gait.transition_in_progress:
                     self.gait_hold = False
                     self.get_logger().info("/gait_state reports STAND: following the gait")
+            gait = gait_state_from_msg(self.gait, stamp_to_ns(self.gait.header.stamp) * 1e-9)
         if self.gait_hold:
-            return (True,) * 4, None, None
+            return ALL_STANCE, None, None
+        targets_stale = False
         if self.targets is not None:
             if self._stale("/leg_targets", self.targets, ns):
                 self._report_stale("/leg_targets")
-                stance = (True,) * 4
+                targets_stale = True
             else:
                 self._report_fresh("/leg_targets")
-                m = self.targets
-                lt = self.leg_targets
-                for i in range(4):
-                    fp, fv = m.foot_position[i], m.foot_velocity[i]
-                    lt.position[i] = (fp.x, fp.y, fp.z)
-                    lt.velocity[i] = (fv.x, fv.y, fv.z)
-                legs = lt if any(m.swing) else None
-                tt = self.torso_targets
-                tt.height, tt.height_rate = m.height, m.height_rate
-                tt.vx, tt.vy, tt.yaw_rate = m.vx, m.vy, m.yaw_rate
-                tt.roll, tt.pitch = m.roll, m.pitch
-                tt.velocity_force_scale = 1.0 if self.gait is None else velocity_force_scale(
-                    self.gait.step_frequency, self.gait.t_stand)
-                torso = tt
-        if "/gait_state" in self.stale_reported:
-            stance, legs = (True,) * 4, None
+                targets = leg_targets_from_msg(self.targets,
+                                               stamp_to_ns(self.targets.header.stamp) * 1e-9)
+        stance, legs, torso = self.gait_inputs(gait, targets)
+        if targets_stale or "/gait_state" in self.stale_reported:
+            stance, legs = ALL_STANCE, None   # a stand (a stale gait still scales torso)
         return stance, legs, torso
 
     def _report_stale(self, topic: str) -> None:
@@ -508,9 +498,9 @@ class VmcNode(Node):
                 np.array(ts.position, dtype=float), np.array([o[3], o[0], o[1], o[2]]),
                 np.array([v.x, v.y, v.z]), np.array(ts.angular_velocity, dtype=float),
                 ts.height_above_ground, ts.terrain_pitch)
-            stance, legs, torso = self._gait_view(ns)
             ramps = None
             try:
+                stance, legs, torso = self._gait_view(ns)
                 tau, report = self.core.compute(state, q, qd, stance, legs, torso, dt, ramps)
             except ValueError as exc:
                 self.get_logger().error(f"VMC input rejected ({exc}): joint PD hold",
