@@ -32,6 +32,7 @@ from scalf_description.ros_params import (
 from scalf_estimator.estimator_core import (
     FAULT_CONTACT, ContactDebounce, EstimatorConfig, EstimatorCore, contact_flag_mismatch,
     contact_trust)
+from scalf_estimator.torso_state_msg import fill_torso_state_msg
 from scalf_msgs.msg import FootContacts, GaitState, TorsoState
 
 # Deep queues (the sim's are 100 too): off the lockstep path, or on a loaded machine, the
@@ -172,19 +173,7 @@ class EstimatorNode(Node):
     def _publish(self, stamp, out, extra_faults: int = 0) -> None:
         ts = self.ts
         ts.header.stamp = stamp
-        ts.ready = bool(out.ready)
-        ts.stance = [bool(s) for s in out.stance]
-        ts.slipping = [bool(s) for s in out.slipping]
-        ts.height_above_ground = float(out.height_above_ground)
-        ts.terrain_pitch = float(out.terrain_pitch)
-        vb = out.velocity_body
-        ts.position = [float(v) for v in out.position]
-        q = out.quat_wxyz
-        ts.orientation = [float(q[1]), float(q[2]), float(q[3]), float(q[0])]
-        ts.velocity_body.x, ts.velocity_body.y, ts.velocity_body.z = (float(v) for v in vb)
-        ts.angular_velocity = [float(v) for v in out.angular_velocity_body]
-        ts.faults = int(out.faults) | extra_faults
-        self.pub_ts.publish(ts)
+        self.pub_ts.publish(fill_torso_state_msg(ts, out, extra_faults))
         self.published = True
         if not out.ready:
             return
@@ -194,7 +183,7 @@ class EstimatorNode(Node):
         pp.x, pp.y, pp.z = (float(v) for v in out.position)
         po.w, po.x, po.y, po.z = (float(v) for v in out.quat_wxyz)
         tl, ta = m.twist.twist.linear, m.twist.twist.angular
-        tl.x, tl.y, tl.z = (float(v) for v in vb)
+        tl.x, tl.y, tl.z = (float(v) for v in out.velocity_body)
         ta.x, ta.y, ta.z = (float(v) for v in out.angular_velocity_body)
         pc = np.zeros(36)
         pc.reshape(6, 6)[:3, :3] = out.position_covariance

@@ -37,8 +37,9 @@ from scalf_description.ros_params import (
     LOCKSTEP_QOS, ConfigError, P, declare_all, declare_dataclass, load_robot,
     robot_params_param, run_node, share_file, spin_events, stamp_to_ns)
 from scalf_gait_fsm.gait_state_msg import fill_gait_state_msg
+from scalf_gait_fsm.odom_state_msg import odom_state_from_msg
 from scalf_gait_fsm.gait_core import (
-    Gait, GaitFsm, GaitFsmConfig, GaitRequest as Req, OdomState)
+    Gait, GaitFsm, GaitFsmConfig, GaitRequest as Req)
 from scalf_gait_fsm.terrain_ahead import TerrainAhead, TerrainAheadConfig, TerrainReading
 from scalf_msgs.msg import FootContacts, GaitRequest, GaitState, TorsoState
 
@@ -58,22 +59,6 @@ _HANDLING = {"nan": "NaN", "no_return": "no return (inf)", "below_min": "below r
              "missing": "no /terrain_range of this tick within range_timeout"}
 _REQUESTS = {GaitRequest.STAND: Req.STAND, GaitRequest.TROT: Req.TROT,
              GaitRequest.FLYING_TROT: Req.FLYING_TROT, GaitRequest.AUTO: Req.AUTO}
-
-
-def odom_state(ts: TorsoState, terrain: TerrainReading | None = None,
-               feet_body=None) -> OdomState:
-    """OdomState of the cores from the estimator's /torso_state (= /odom, twist in
-    base_link), with the terrain inclination of `terrain` (None: not measured)."""
-    p, o = ts.position, ts.orientation
-    v, w = ts.velocity_body, ts.angular_velocity
-    return OdomState(position=(float(p[0]), float(p[1]), float(p[2])),
-                     orientation=(float(o[3]), float(o[0]), float(o[1]), float(o[2])),
-                     lin_vel=(v.x, v.y, v.z),
-                     ang_vel=(float(w[0]), float(w[1]), float(w[2])),
-                     terrain_inclination=terrain.inclination if terrain else None,
-                     feet_body=feet_body,
-                     terrain_ahead_known=terrain.ahead_known if terrain else False,
-                     height_above_ground=float(ts.height_above_ground))
 
 
 def _fmt(cmd: tuple[float, float, float]) -> str:
@@ -231,7 +216,7 @@ class GaitFsmNode(Node):
         self.last_ns = ns
         t = ns * 1e-9
         gs = self.core.step(t, dt, tuple(bool(c) for c in fc.contact), self.request,
-                            self.cmd, odom_state(odom, self._terrain(t, odom, rng)))
+                            self.cmd, odom_state_from_msg(odom, self._terrain(t, odom, rng)))
         self.request = None  # passed once; the core keeps it
         for w in gs.warnings:
             self.get_logger().warning(w)

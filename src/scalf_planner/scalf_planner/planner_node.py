@@ -17,8 +17,8 @@ from scalf_description.params import joint_order
 from scalf_description.ros_params import (
     LOCKSTEP_QOS, ConfigError, declare_all, declare_dataclass, load_robot, robot_params_param,
     run_node, share_file, spin_events, stamp_to_ns)
-from scalf_gait_fsm.gait_fsm_node import odom_state
 from scalf_gait_fsm.gait_state_msg import gait_state_from_msg
+from scalf_gait_fsm.odom_state_msg import odom_state_from_msg
 from scalf_msgs.msg import GaitState, LegTargets, TorsoState
 from scalf_planner.leg_targets_msg import fill_leg_targets_msg
 from scalf_planner.planner_core import PlannerConfig, PlannerCore
@@ -80,7 +80,7 @@ class PlannerNode(Node):
                 del buf[k]
         self.last_ns = ns
         lt = self.core.step(gait_state_from_msg(gait, ns * 1e-9),
-                            odom_state(odom, None, self._feet_body(js)))
+                            odom_state_from_msg(odom, None, self._feet_body(js)))
         self.msg.header.stamp = gait.header.stamp
         self.pub.publish(fill_leg_targets_msg(self.msg, lt))
 

@@ -9,9 +9,11 @@ The data flow is the ROS graph's, tick for tick (docs/architecture.md, "Timing")
              targets_k = planner(gait_k, est_k)
              sim.step(tau_k)
 
-The values cross the same conversions the nodes apply (`scalf_vmc.bridge`; /gait_state and
-/leg_targets through their message converters both ways, `scalf_gait_fsm.gait_state_msg` and
-`scalf_planner.leg_targets_msg`, then the VMC's `scalf_vmc.gait_inputs`), so a run here and
+The values cross the nodes' own message converters: the estimate is filled into a
+/torso_state (`scalf_estimator.torso_state_msg`) and read by the FSM's, the planner's
+(`scalf_gait_fsm.odom_state_msg`) and the VMC's (`scalf_vmc.bridge`) converters; /gait_state
+and /leg_targets go through theirs both ways (`scalf_gait_fsm.gait_state_msg`,
+`scalf_planner.leg_targets_msg`), then the VMC's `scalf_vmc.gait_inputs`. So a run here and
 the same run over ROS give the same trajectory. Used for tuning and fast tests.
 """
 
@@ -25,17 +27,20 @@ import numpy as np
 
 from scalf_description.params import RobotParams, load_robot_params
 from scalf_description.kinematics import LegKinematics
-from scalf_gait_fsm.gait_core import GaitFsm, OdomState, load_gait_fsm_config
+from scalf_gait_fsm.gait_core import GaitFsm, load_gait_fsm_config
 from scalf_gait_fsm.gait_state_msg import fill_gait_state_msg, gait_state_from_msg
-from scalf_msgs.msg import GaitState as GaitStateMsg, LegTargets as LegTargetsMsg
+from scalf_gait_fsm.odom_state_msg import odom_state_from_msg
+from scalf_msgs.msg import (
+    GaitState as GaitStateMsg, LegTargets as LegTargetsMsg, TorsoState as TorsoStateMsg)
 from scalf_gait_fsm.terrain_ahead import TerrainAhead, load_terrain_ahead_config
 from scalf_planner.leg_targets_msg import fill_leg_targets_msg, leg_targets_from_msg
 from scalf_planner.planner_core import PlannerCore, load_planner_config
 from scalf_estimator.estimator_core import (
     ContactDebounce, EstimatorCore, contact_trust, load_estimator_config)
+from scalf_estimator.torso_state_msg import fill_torso_state_msg
 from scalf_sim.profile import SimProfile, load_profile
 from scalf_sim.sim_core import SimCore
-from scalf_vmc.bridge import FallResponse, StandSupervisor, torso_state_from_estimate
+from scalf_vmc.bridge import FallResponse, StandSupervisor, torso_state_from_msg
 from scalf_vmc.gait_inputs import VmcGaitInputs
 from scalf_vmc.interfaces import LegTargets, TorsoTargets
 from scalf_vmc.vmc_core import VmcCore, load_vmc_gains
@@ -105,6 +110,7 @@ class InProcessHarness:
         self.gait_wire = None     # the same after their message converters (tick)
         self.targets_wire = None
         self._gait_msg, self._targets_msg = GaitStateMsg(), LegTargetsMsg()
+        self._ts_msg = TorsoStateMsg()
         self.vmc_gait_inputs = VmcGaitInputs()
 
     def _vmc_gait_inputs(self) -> tuple[tuple[bool, ...], LegTargets | None,
@@ -135,15 +141,15 @@ class InProcessHarness:
         trust = contact_trust(contacts.force[:, 2], contact, 30.0, 150.0)
         out = self.est.update(t, dt, quat, gyro, acc, q, qd, contact, trust,
                               imu_stamp=t)
+        # /torso_state as the estimator node fills it, read by each consumer's converter
+        ts = fill_torso_state_msg(self._ts_msg, out)
         rep = None
         fallen = bool(self.gait is not None and self.gait.fallen)
         self.fall.update(fallen, q)
         if self.fall.active:
             tau = self.supervisor.crouch(q, qd)
         elif out.ready and not self.supervisor.ramping:
-            state = torso_state_from_estimate(out.position, out.quat_wxyz, out.velocity_body,
-                                              out.angular_velocity_body,
-                                              out.height_above_ground, out.terrain_pitch)
+            state = torso_state_from_msg(ts)
             stance, legs, torso = self._vmc_gait_inputs()
             tau, rep = self.vmc.compute(state, q, qd, stance, legs, torso, dt)
         else:
@@ -154,24 +160,20 @@ class InProcessHarness:
             # (sensor_msgs/Range.range)
             rng = self.sim.terrain_range()
             rng = float(np.float32(rng)) if math.isfinite(rng) else math.inf
-            terrain = self.terrain_ahead.update(t, rng, out.quat_wxyz, out.height_above_ground,
-                                                out.terrain_pitch)
-            odom = OdomState(position=tuple(out.position), orientation=tuple(out.quat_wxyz),
-                             lin_vel=tuple(out.velocity_body),
-                             ang_vel=tuple(out.angular_velocity_body),
-                             terrain_inclination=terrain.inclination,
-                             terrain_ahead_known=terrain.ahead_known,
-                             height_above_ground=float(out.height_above_ground))
+            o = ts.orientation   # as the gait_fsm node reads /torso_state
+            terrain = self.terrain_ahead.update(t, rng, (o[3], o[0], o[1], o[2]),
+                                                ts.height_above_ground, ts.terrain_pitch)
+            odom = odom_state_from_msg(ts, terrain)
             request = None if self.request == self._request_sent else self.request
             self._request_sent = self.request
             self.gait = self.fsm.step(t, dt, tuple(bool(c) for c in contacts.contact),
                                       request, self.cmd_vel, odom)
-            odom.feet_body = self.kin.foot_in_body_all(q)
             # the planner and the VMC see these as their subscribers do: each through its
             # message converter, both ways (what a message does not carry is lost here too)
             self.gait_wire = gait_state_from_msg(fill_gait_state_msg(self._gait_msg, self.gait),
                                                  t)
-            self.targets = self.planner.step(self.gait_wire, odom)
+            self.targets = self.planner.step(
+                self.gait_wire, odom_state_from_msg(ts, None, self.kin.foot_in_body_all(q)))
             self.targets_wire = leg_targets_from_msg(
                 fill_leg_targets_msg(self._targets_msg, self.targets), t)
         for when, force, duration, torque in [p for p in self.pushes if p[0] <= t_ns]:

@@ -7,6 +7,7 @@ so that a run over ROS and the same run in one process give the same trajectory.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -39,6 +40,15 @@ def torso_state_from_estimate(position: np.ndarray, quat_wxyz: np.ndarray,
                       ang_vel_body=np.asarray(ang_vel_body, dtype=float),
                       height=float(height_above_ground),
                       terrain_pitch=tp if math.isfinite(tp) else 0.0)
+
+
+def torso_state_from_msg(ts: Any) -> TorsoState:
+    """VMC input from a scalf_msgs/TorsoState (the node's and the in-process harness's)."""
+    o, v = ts.orientation, ts.velocity_body
+    return torso_state_from_estimate(
+        np.array(ts.position, dtype=float), np.array([o[3], o[0], o[1], o[2]], dtype=float),
+        np.array([v.x, v.y, v.z]), np.array(ts.angular_velocity, dtype=float),
+        ts.height_above_ground, ts.terrain_pitch)
 
 
 def velocity_force_scale(step_frequency: float, t_stand: float) -> float:
