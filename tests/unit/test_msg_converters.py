@@ -99,3 +99,40 @@ def test_vmc_gait_inputs_from_the_converted_messages() -> None:
     stance, _, torso = step(None, targets)
     assert stance == (True,) * 4 and torso.velocity_force_scale == 1.0
     assert step(gait, None) == ((True, False, False, True), None, None)
+
+
+def test_torso_state_from_the_estimate_to_each_reader() -> None:
+    """The estimate filled into /torso_state reads back as the FSM's and planner's OdomState
+    and as the VMC's TorsoState with the same numbers (quaternion order converted)."""
+    from types import SimpleNamespace
+
+    from scalf_estimator.torso_state_msg import fill_torso_state_msg
+    from scalf_gait_fsm.odom_state_msg import odom_state_from_msg
+    from scalf_gait_fsm.terrain_ahead import TerrainReading
+    from scalf_vmc.bridge import torso_state_from_msg
+
+    rng = np.random.default_rng(5)
+    q = rng.normal(size=4)
+    q /= np.linalg.norm(q)
+    out = SimpleNamespace(ready=True, stance=(True, False, True, False),
+                          slipping=(False, False, True, False), height_above_ground=0.79,
+                          terrain_pitch=0.05, position=rng.normal(size=3), quat_wxyz=q,
+                          velocity_body=rng.normal(size=3),
+                          angular_velocity_body=rng.normal(size=3), faults=4)
+    m = fill_torso_state_msg(msg.TorsoState(), out, extra_faults=2)
+    assert m.faults == 6 and list(m.orientation) == [q[1], q[2], q[3], q[0]]
+    terrain = TerrainReading(inclination=0.1, ahead=0.1, feet=0.05, status="ok")
+    odom = odom_state_from_msg(m, terrain, feet_body="feet")
+    assert odom.position == tuple(out.position) and odom.orientation == tuple(q)
+    assert odom.lin_vel == tuple(out.velocity_body)
+    assert odom.ang_vel == tuple(out.angular_velocity_body)
+    assert (odom.terrain_inclination, odom.terrain_ahead_known, odom.feet_body,
+            odom.height_above_ground) == (0.1, True, "feet", 0.79)
+    assert odom_state_from_msg(m).terrain_inclination is None
+    st = torso_state_from_msg(m)
+    np.testing.assert_array_equal(st.quat_wxyz, q)
+    np.testing.assert_array_equal(st.position, out.position)
+    np.testing.assert_array_equal(st.ang_vel_body, out.angular_velocity_body)
+    assert (st.height, st.terrain_pitch) == (0.79, 0.05)
+    # the world-frame velocity is the body velocity rotated by the attitude
+    assert np.linalg.norm(st.lin_vel_world) == pytest.approx(np.linalg.norm(out.velocity_body))
