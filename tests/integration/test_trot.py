@@ -6,7 +6,7 @@ import numpy as np
 
 from nav_msgs.msg import Odometry
 
-from graph_helpers import QOS, Operator, estimator_errors, ns_of, start_full_graph
+from graph_helpers import NODES, QOS, Operator, estimator_errors, ns_of, start_full_graph
 from harness import wait_for
 from scalf_msgs.msg import FootContacts, GaitRequest, GaitState, TorsoState
 
@@ -115,35 +115,51 @@ def test_early_touchdown_on_a_block(graph, probe) -> None:
 
 
 def test_in_process_harness_matches_ros_in_trot(graph, probe) -> None:
-    """Stand, then trot at 0.8 m/s with the gait FSM and the planner in the loop: the
-    in-process harness, given the request and the command at the ticks the FSM applied them
-    over ROS, gives the ROS torso trajectory bit for bit (the /gait_state and /leg_targets
+    """Stand, trot at 0.8 m/s, then flying trot, with the gait FSM and the planner in the
+    loop: the in-process harness, given the requests and the command at the ticks the FSM
+    applied them over ROS, gives the ROS torso trajectory bit for bit (the message
     converters and the VMC's gait-input step are the nodes' own)."""
     from scalf_tools.inprocess import InProcessHarness
 
     op = Operator(probe)
     probe.subscribe("/gait_state", GaitState, QOS)
-    start_full_graph(graph)
+    # The sim re-sends tick 0 until the first command: the probe sees it before the
+    # controllers start, so it has the run from its first tick.
+    graph.start("scalf_sim", "sim", params={"command_timeout": 2.0})
+    wait_for(lambda: probe.count("/ground_truth/odom") > 0, 60.0, "tick 0 at the probe")
+    for pkg, exe in NODES[1:]:
+        graph.start(pkg, exe)
     op.wait_until(0.5, 60.0)
     op.gait(GaitRequest.TROT)
     wait_for(lambda: getattr(probe.last("/gait_state"), "gait", None) == GaitState.TROT,
              60.0, "the FSM in trot")
     op.wait_until(op.clock() + 0.2)
     op.cmd(0.8)
-    op.wait_until(4.0)
+    op.wait_until(op.clock() + 1.5)
+    # the switch to flying trot runs the FSM's time accelerator (clock_rate, which
+    # /gait_state does not carry)
+    op.gait(GaitRequest.FLYING_TROT)
+    wait_for(lambda: getattr(probe.last("/gait_state"), "gait", None) == GaitState.FLYING_TROT,
+             60.0, "the FSM in flying trot")
+    t_end = op.clock() + 1.0
+    op.wait_until(t_end)
     gait = sorted({ns_of(m): m for m in probe.snapshot("/gait_state")}.items())
     k_req = next(k for k, m in gait if m.requested == GaitState.TROT)
     k_cmd = next(k for k, m in gait if m.cmd_vel.linear.x > 0.0)
+    k_fly = next(k for k, m in gait if m.requested == GaitState.FLYING_TROT)
     gt = {ns_of(m): m for m in probe.snapshot("/ground_truth/odom")}
     h = InProcessHarness(spawn="stand")
     h.request = "stand"   # the FSM's initial_request, as the in-process scenario runner
     ros, local, ticks = [], [], []
-    for _ in range(2000):
+    n = int(t_end * 500)
+    for _ in range(n):
         k = h.tick_index * h.period_ns
         if k == k_req:
             h.request = "trot"
         if k == k_cmd:
             h.cmd_vel = (0.8, 0.0, 0.0)
+        if k == k_fly:
+            h.request = "flying_trot"
         log = h.tick()
         if k in gt:
             p = gt[k].pose.pose.position
@@ -154,9 +170,12 @@ def test_in_process_harness_matches_ros_in_trot(graph, probe) -> None:
     diff = np.abs(ros_a - local_a).max(axis=1)
     moved = float(ros_a[-1, 0] - ros_a[0, 0])
     first = ticks[int(np.argmax(diff > 1e-9))] * 1e-9 if (diff > 1e-9).any() else None
-    print(f"trot in-process vs ROS over {len(ros)} ticks (request at {k_req * 1e-9:.3f} s, "
-          f"command at {k_cmd * 1e-9:.3f} s): moved {moved:.3f} m, max torso position "
+    flying = sum(1 for k, m in gait if m.gait == GaitState.FLYING_TROT)
+    print(f"trot in-process vs ROS over {len(ros)} ticks (trot at {k_req * 1e-9:.3f} s, "
+          f"command at {k_cmd * 1e-9:.3f} s, flying trot at {k_fly * 1e-9:.3f} s, "
+          f"{flying} ticks in it): moved {moved:.3f} m, max torso position "
           f"difference {diff.max():.3e} m, first over 1e-9 m at {first} s")
-    assert len(ros) >= 1900
+    assert len(ros) >= n - 5 and ticks[0] == 0, "the probe has the run from its first tick"
     assert moved > 1.0, "the stimulus: the robot trotted forward"
-    assert diff.max() < 1e-6
+    assert flying > 200, "the stimulus: the switch to flying trot"
+    assert diff.max() == 0.0
