@@ -50,6 +50,17 @@ def _assert_up(op: Operator, t0: float, t1: float) -> None:
     assert z_min > 0.6 and tilt < 10.0, "the robot stayed up"
 
 
+def _stop_recorder_trotting(graph, op: Operator, rec, t_from: float) -> float:
+    """SIGINT the recorder (a clean close, exit 0); check that the graph ran and the robot
+    stayed up from sim time `t_from` on. Returns the sim time after the close."""
+    graph.stop_child(rec, signal.SIGINT, timeout=20.0)
+    assert rec.proc.returncode == 0, rec.log()[-3000:]
+    t_end = op.clock()
+    graph.assert_running()
+    _assert_up(op, t_from, t_end)
+    return t_end
+
+
 def test_recorder_sigkill_leaves_its_bag_readable_and_a_new_one_records(graph, probe,
                                                                         tmp_path) -> None:
     """SIGKILL of the recorder during a trot: the graph trots on (no node waits for it,
@@ -72,11 +83,7 @@ def test_recorder_sigkill_leaves_its_bag_readable_and_a_new_one_records(graph, p
     wait_for(lambda: "recording to" in rec2.log(), 30.0, "the new recorder")
     t_new = op.clock()
     op.wait_until(t_new + 1.5)
-    graph.stop_child(rec2, signal.SIGINT, timeout=20.0)
-    assert rec2.proc.returncode == 0, rec2.log()[-3000:]
-    t_end = op.clock()
-    graph.assert_running()
-    _assert_up(op, t_kill - 0.5, t_end)
+    t_end = _stop_recorder_trotting(graph, op, rec2, t_kill - 0.5)
     assert "applying joint damping" not in next(
         c for c in graph.children if c.name == "sim").log(), "the sim kept its commands"
     assert probe.last("/gait_state").gait == GaitState.TROT, "still trotting"
@@ -115,11 +122,7 @@ def test_stalled_recorder_loses_what_it_counts_and_the_graph_trots_on(graph, pro
     finally:
         os.killpg(rec.proc.pid, signal.SIGCONT)
     op.wait_until(t_cont + 1.0)
-    graph.stop_child(rec, signal.SIGINT, timeout=20.0)
-    assert rec.proc.returncode == 0, rec.log()[-3000:]
-    t_end = op.clock()
-    graph.assert_running()
-    _assert_up(op, t_stop - 0.5, t_end)
+    t_end = _stop_recorder_trotting(graph, op, rec, t_stop - 0.5)
     m = re.search(r"lost \(sequence gaps\): (\d+)(?: (\{.*\}))?", rec.log())
     assert m, rec.log()[-2000:]
     lost = ast.literal_eval(m.group(2)) if m.group(2) else {}
