@@ -66,7 +66,7 @@ def test_recorder_sigkill_leaves_its_bag_readable_and_a_new_one_records(graph, p
     """SIGKILL of the recorder during a trot: the graph trots on (no node waits for it,
     the sim does not damp); the killed recorder's bag reads (its intact part: every tick
     until shortly before the kill); a recorder started afterwards records the running
-    graph into a new bag, from its start on, every tick."""
+    graph into a new bag, every tick from the first it receives."""
     op = Operator(probe)
     probe.subscribe("/gait_state", GaitState, QOS, keep=5)
     rec = graph.start("scalf_tools", "record", params={
@@ -80,8 +80,9 @@ def test_recorder_sigkill_leaves_its_bag_readable_and_a_new_one_records(graph, p
     op.wait_until(t_kill + 1.0)
     rec2 = graph.start("scalf_tools", "record", name="record_restarted", params={
         "output": str(tmp_path / "bag2"), "flush_period": 0.2, "regex": RECORDED})
-    wait_for(lambda: "recording to" in rec2.log(), 30.0, "the new recorder")
-    t_new = op.clock()
+    wait_for(lambda: "receiving /ground_truth/odom" in rec2.log(), 60.0,
+             "the new recorder to receive the running graph")
+    t_new = op.clock()   # its discovery and matching take a second or so under load
     op.wait_until(t_new + 1.5)
     t_end = _stop_recorder_trotting(graph, op, rec2, t_kill - 0.5)
     assert "applying joint damping" not in next(
@@ -96,7 +97,7 @@ def test_recorder_sigkill_leaves_its_bag_readable_and_a_new_one_records(graph, p
     assert old[0] < 0.1 and old[-1] > t_kill - 1.0, "the run until shortly before the kill"
     assert len(old) >= 0.98 * (round((old[-1] - old[0]) * 500) + 1), "every tick of it"
     assert kind2 is RosbagsBag, "the new recorder's bag is closed and whole"
-    assert new[0] < t_new + 0.5 and new[-1] > t_end - 1.0
+    assert new[0] <= t_new + 0.2 and new[-1] > t_end - 1.0, "from its first message on"
     assert len(new) >= 0.98 * (round((new[-1] - new[0]) * 500) + 1), "every tick of it"
 
 

@@ -6,7 +6,8 @@ import numpy as np
 
 from nav_msgs.msg import Odometry
 
-from graph_helpers import NODES, QOS, Operator, estimator_errors, ns_of, start_full_graph
+from graph_helpers import (
+    QOS, Operator, estimator_errors, ns_of, start_full_graph, start_graph)
 from harness import wait_for
 from scalf_msgs.msg import FootContacts, GaitRequest, GaitState, TorsoState
 
@@ -123,12 +124,10 @@ def test_in_process_harness_matches_ros_in_trot(graph, probe) -> None:
 
     op = Operator(probe)
     probe.subscribe("/gait_state", GaitState, QOS)
-    # The sim re-sends tick 0 until the first command: the probe sees it before the
-    # controllers start, so it has the run from its first tick.
-    graph.start("scalf_sim", "sim", params={"command_timeout": 2.0})
-    wait_for(lambda: probe.count("/ground_truth/odom") > 0, 60.0, "tick 0 at the probe")
-    for pkg, exe in NODES[1:]:
-        graph.start(pkg, exe)
+    # The probe has the run from its first tick, and the VMC starts after the FSM's and the
+    # planner's publishers exist (a VMC that waited input_wait for a FSM still starting
+    # would make the gait start depend on scheduling: a CI run showed 4.8 mm).
+    start_graph(graph, probe)
     op.wait_until(0.5, 60.0)
     op.gait(GaitRequest.TROT)
     wait_for(lambda: getattr(probe.last("/gait_state"), "gait", None) == GaitState.TROT,
