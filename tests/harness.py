@@ -174,28 +174,36 @@ class Graph:
 
 
 class Probe:
-    """An rclpy node in the test process: subscribes, records, publishes."""
+    """An rclpy node in the test process: subscribes, records, publishes.
+
+    Spun by rclpy's EventsExecutor in a background thread (SCALF_EXECUTOR=single: the
+    SingleThreadedExecutor), as the nodes are. `subscribe` takes the CDR bytes and
+    deserializes a message only when a test reads it (`last`, `snapshot`): the probe keeps up
+    with every 500 Hz topic at a fraction of the CPU the graph under test needs."""
 
     def __init__(self, domain_id: int, name: str = "test_probe") -> None:
         import rclpy
-        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.task import Future
 
         self._rclpy = rclpy
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain_id)
         self.node = rclpy.create_node(name, context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor = _executor(self.context)
         self.executor.add_node(self.node)
-        self.messages: dict[str, list[Any]] = defaultdict(list)
+        self._raw: dict[str, list[bytes]] = defaultdict(list)
+        self._decoded: dict[str, list[Any]] = defaultdict(list)
+        self._types: dict[str, type] = {}
         self.lock = threading.Lock()
         self._stop = False
+        self._never = Future()
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
 
     def _spin(self) -> None:
         while not self._stop and self.context.ok():
             try:
-                self.executor.spin_once(timeout_sec=0.05)
+                self.executor.spin_until_future_complete(self._never, timeout_sec=0.05)
             except Exception:  # noqa: BLE001 - shutting down
                 if self._stop:
                     return
@@ -203,30 +211,45 @@ class Probe:
 
     def subscribe(self, topic: str, msg_type: type, qos: Any = 10,
                   keep: int | None = None) -> None:
-        """Record messages of `topic` into `self.messages[topic]` (the last `keep`)."""
-        def cb(msg: Any) -> None:
+        """Record messages of `topic` (the last `keep`), read with `last` and `snapshot`."""
+        def cb(data: bytes) -> None:
             with self.lock:
-                buf = self.messages[topic]
-                buf.append(msg)
+                buf, dec = self._raw[topic], self._decoded[topic]
+                buf.append(data)
                 if keep is not None and len(buf) > keep:
-                    del buf[: len(buf) - keep]
-        self.node.create_subscription(msg_type, topic, cb, qos)
+                    cut = len(buf) - keep
+                    del buf[:cut]
+                    del dec[:cut]
+        self._types[topic] = msg_type
+        self.node.create_subscription(msg_type, topic, cb, qos, raw=True)
+
+    def _decode(self, topic: str, start: int) -> list[Any]:
+        """The messages of `topic` from index `start` on, deserialized once each (lock held)."""
+        from rclpy.serialization import deserialize_message
+
+        buf, dec = self._raw[topic], self._decoded[topic]
+        if len(dec) < len(buf):
+            dec.extend([None] * (len(buf) - len(dec)))
+        for i in range(start, len(buf)):
+            if dec[i] is None:
+                dec[i] = deserialize_message(buf[i], self._types[topic])
+        return dec[start:]
 
     def count(self, topic: str) -> int:
         """Number of recorded messages."""
         with self.lock:
-            return len(self.messages[topic])
+            return len(self._raw[topic])
 
     def last(self, topic: str) -> Any:
         """The newest recorded message, or None."""
         with self.lock:
-            buf = self.messages[topic]
-            return buf[-1] if buf else None
+            n = len(self._raw[topic])
+            return self._decode(topic, n - 1)[0] if n else None
 
     def snapshot(self, topic: str) -> list[Any]:
         """A copy of the recorded messages."""
         with self.lock:
-            return list(self.messages[topic])
+            return list(self._decode(topic, 0))
 
     def topic_types(self) -> dict[str, list[str]]:
         """The graph's topics and their types, as the probe sees them."""
@@ -236,5 +259,19 @@ class Probe:
         """Stop spinning and shut the context down."""
         self._stop = True
         self._thread.join(timeout=2.0)
+        self.executor.shutdown()
         self.node.destroy_node()
         self._rclpy.try_shutdown(context=self.context)
+
+
+def _executor(context: Any) -> Any:
+    """rclpy's EventsExecutor on `context` (the nodes' executor), or SingleThreadedExecutor
+    with SCALF_EXECUTOR=single or an rclpy without it."""
+    if os.environ.get("SCALF_EXECUTOR", "events") != "single":
+        try:
+            from rclpy.experimental import EventsExecutor
+            return EventsExecutor(context=context)
+        except ImportError:  # pragma: no cover - older rclpy
+            pass
+    from rclpy.executors import SingleThreadedExecutor
+    return SingleThreadedExecutor(context=context)

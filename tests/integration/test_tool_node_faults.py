@@ -19,6 +19,7 @@ from tf2_msgs.msg import TFMessage
 from graph_helpers import QOS, Operator, start_graph, trot
 from harness import wait_for
 from scalf_msgs.msg import GaitState
+from scalf_description.cdr import header_stamp_ns
 from scalf_tools.bag import RosbagsBag, SalvagedBag, open_bag
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -34,10 +35,12 @@ def _kill(child) -> None:
 
 
 def _ticks(bag_path) -> tuple[type, np.ndarray]:
-    """The bag's class and its /ground_truth/odom log times [s], sorted and unique."""
+    """The bag's class and the ticks of its /ground_truth/odom messages [s]: their header
+    stamps (the sim time of the tick), sorted and unique. Not the log times: the recorder
+    stamps a message with the last /clock it took, which can be one tick behind."""
     with open_bag(bag_path, quiet=True) as bag:
         kind = type(bag)
-        t = sorted({m.log_time for m in bag.raw_messages("/ground_truth/odom")})
+        t = sorted({header_stamp_ns(m.data) for m in bag.raw_messages("/ground_truth/odom")})
     return kind, np.array(t) * 1e-9
 
 
