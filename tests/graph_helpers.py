@@ -133,15 +133,15 @@ def trot(op: Operator, probe, vx: float = 0.0, timeout: float = 120.0) -> float:
 
 
 def start_graph(graph, probe, sim: dict | None = None, vmc: dict | None = None) -> None:
-    """The full graph (lockstep), extra parameters for the sim and the VMC. The sim first,
-    until the probe has its tick 0 (re-sent until the first command), then the estimator,
-    FSM and planner, and the VMC, whose first command starts the run, once the probe sees
+    """The full graph (lockstep), extra parameters for the sim and the VMC. The sim, the
+    estimator, FSM and planner at once (the sim re-sends tick 0 until the first command),
+    then the VMC, whose first command starts the run, once the probe has tick 0 and sees
     their publishers: the probe records the run from its first tick."""
     graph.start("scalf_sim", "sim", params={"command_timeout": 2.0, **(sim or {})})
-    wait_for(lambda: probe.count("/ground_truth/odom") > 0, 60.0, "tick 0 at the probe")
     for pkg, exe in NODES[1:]:
         if exe != "vmc":
             graph.start(pkg, exe)
+    wait_for(lambda: probe.count("/ground_truth/odom") > 0, 60.0, "tick 0 at the probe")
     wait_for(lambda: all(probe.node.count_publishers(t) for t in (
         "/torso_state", "/gait_state", "/leg_targets")), 60.0, "the estimator, FSM, planner")
     graph.start("scalf_vmc", "vmc", params=vmc or None)

@@ -154,11 +154,26 @@ class Graph:
 
     def stop(self) -> list[str]:
         """Stop every child; return a list of problems (crashes, unclean stops)."""
+        children = list(reversed(self.children))
+        crashed = [(not c.stopped_by_us) and c.proc.poll() is not None for c in children]
+        # SIGINT to every running child at once, then wait; SIGTERM and SIGKILL to any left.
+        running = [c for c in children if c.proc.poll() is None]
+        for c in running:
+            c.stopped_by_us = True
+            try:
+                os.killpg(c.proc.pid, signal.SIGINT)
+                c.stop_signal = "SIGINT"
+            except ProcessLookupError:
+                pass
+        deadline = time.monotonic() + 5.0
+        for c in running:
+            try:
+                c.proc.wait(timeout=max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                c.hang_report = proc_report([c.proc.pid])
+                self.stop_child(c, signal.SIGTERM, 3.0)
         problems = []
-        for c in reversed(self.children):
-            crashed_before = (not c.stopped_by_us) and c.proc.poll() is not None
-            if c.proc.poll() is None:
-                self.stop_child(c)
+        for c, crashed_before in zip(children, crashed):
             rc = c.proc.returncode
             if crashed_before and rc != 0:
                 problems.append(f"{c.name} crashed with exit code {rc}")

@@ -56,21 +56,29 @@ class Child:
     def stop(self, grace: float = 6.0) -> str:
         """SIGINT, then SIGTERM, then SIGKILL; returns the signal that ended it ('' if it had
         already exited)."""
-        self.stopped = True
-        used = ""
-        for sig, wait in ((signal.SIGINT, grace), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
-            if self.proc.poll() is not None:
-                break
+        return stop_together([self], grace)[0]
+
+
+def stop_together(children: list[Child], grace: float = 6.0) -> list[str]:
+    """Stop children at once: SIGINT to each, after `grace` s SIGTERM to those still
+    running, after 3 s more SIGKILL. Returns the last signal each got ('' if none)."""
+    used = [""] * len(children)
+    for sig, wait in ((signal.SIGINT, grace), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
+        running = [i for i, c in enumerate(children) if c.alive()]
+        for i in running:
+            children[i].stopped = True
             try:
-                os.killpg(self.proc.pid, sig)
+                os.killpg(children[i].proc.pid, sig)
+                used[i] = signal.Signals(sig).name
             except ProcessLookupError:
-                break
-            used = signal.Signals(sig).name
+                pass
+        deadline = time.monotonic() + wait
+        for i in running:
             try:
-                self.proc.wait(timeout=wait)
+                children[i].proc.wait(timeout=max(0.0, deadline - time.monotonic()))
             except subprocess.TimeoutExpired:
-                continue
-        return used
+                pass
+    return used
 
 
 class Processes:
@@ -97,15 +105,14 @@ class Processes:
         return [c for c in self.children if not c.stopped and not c.alive()]
 
     def stop(self, names: list[str] | None = None) -> list[str]:
-        """Stop children (all, last started first); return problems (unclean stops)."""
+        """Stop children (all, or those named) together; return problems (unclean stops)."""
+        chosen = [c for c in reversed(self.children) if names is None or c.name in names]
+        crashed = [not c.stopped and not c.alive() for c in chosen]
         problems = []
-        for c in reversed(self.children):
-            if names is not None and c.name not in names:
-                continue
-            crashed = not c.stopped and not c.alive()
-            sig = c.stop()
+        for c, was_crashed, sig in zip(chosen, crashed, stop_together(chosen)):
+            c.stopped = True
             rc = c.proc.returncode
-            if crashed and rc != 0:
+            if was_crashed and rc != 0:
                 problems.append(f"{c.name} exited on its own with status {rc}")
                 self.died.append(f"{c.name} (status {rc})")
             elif sig in ("SIGTERM", "SIGKILL"):

@@ -64,37 +64,34 @@ def run_graph(sc: Scenario, out: Path, domain_id: int, timeout: float,
     op: Operator | None = None
     wall0 = time.monotonic()
     try:
+        # Every node but the VMC at once: the sim re-sends tick 0 until the first command
+        # (and the estimator passes re-sent ticks on), so the recorder sees the run from tick
+        # 0 however the start-ups interleave; the VMC last, it closes the loop once the
+        # recorder follows every topic. The state publisher (/robot_description, /tf_static,
+        # /tf) is not a controller: it makes the bag show the robot in Foxglove and RViz
+        # (docs/foxglove.md).
         rec = procs.start("record", ros_cmd("scalf_tools", "record", {"output": str(bag)}))
-        wait_until(lambda: "recording to" in rec.text(), 60.0, "the recorder", procs)
         op = Operator(domain_id)
         watch = op.watch_pose(sc)   # `when` events: /odom, subscribed before the graph starts
-        # The sim first: it re-sends tick 0 until the first command (and the estimator passes
-        # re-sent ticks on), so the recorder sees the run from tick 0; the VMC last, it
-        # closes the loop once the recorder also follows the controllers' topics.
         sim_params = sc.sim_params()
         sim_params.setdefault("command_timeout", 5.0)
         sim = procs.start("sim", ros_cmd("scalf_sim", "sim", sim_params))
-        sim_topics = ("/clock", "/joint_states", "/imu", "/foot_contacts", "/ground_truth/odom")
-        wait_until(lambda: all(f"receiving {t}" in rec.text() for t in sim_topics), 120.0,
-                   "the recorder to receive the sim's topics", procs, op.spin)
-        # The state publisher (/robot_description, /tf_static, /tf) is not a controller: it
-        # makes the bag show the robot in Foxglove and RViz (docs/foxglove.md).
         procs.start("state_publisher", ros_cmd("scalf_description", "state_publisher", {}))
-        wait_until(lambda: all(f"receiving {t}" in rec.text()
-                               for t in ("/robot_description", "/tf_static"))
-                   and "matched /tf" in rec.text(), 120.0,
-                   "the recorder to receive the state publisher's topics", procs, op.spin)
         for pkg, exe in NODES[1:4]:
             procs.start(exe, ros_cmd(pkg, exe, sc.params.get(exe, {})))
-        # The recorder subscribes to a topic once it has a publisher: ours (the runner's) and
-        # the controllers' are up now; the VMC's (/joint_commands, /torso_wrench,
-        # /force_distribution) appear with it; its first command waits until its publishers
-        # are matched with every subscriber it sees (start_settle), the recorder's too.
-        need = [f"subscribed {t}" for t in ("/cmd_vel", "/gait_request", "/disturbance")]
-        need += [f"receiving {t}" for t in ("/torso_state",)]
-        need += [f"matched {t}" for t in ("/gait_state", "/leg_targets")]
+        # The recorder subscribes to a topic once it has a publisher: the sim's, the state
+        # publisher's, ours (the runner's) and the controllers' are up now; the VMC's
+        # (/joint_commands, /torso_wrench, /force_distribution) appear with it; its first
+        # command waits until its publishers are matched with every subscriber it sees
+        # (start_settle), the recorder's too.
+        need = [f"receiving {t}" for t in ("/clock", "/joint_states", "/imu", "/foot_contacts",
+                                           "/ground_truth/odom", "/robot_description",
+                                           "/tf_static", "/torso_state")]
+        need += [f"subscribed {t}" for t in ("/cmd_vel", "/gait_request", "/disturbance")]
+        need += [f"matched {t}" for t in ("/tf", "/gait_state", "/leg_targets")]
         wait_until(lambda: all(n in rec.text() for n in need), 120.0,
-                   "the controllers and the recorder's subscriptions", procs, op.spin)
+                   "the recorder to follow the sim, the state publisher and the controllers",
+                   procs, op.spin)
         wait_until(lambda: (op.pub_gait.get_subscription_count() >= 2
                             and op.pub_cmd.get_subscription_count() >= 2
                             and op.pub_push.get_subscription_count() >= 2), 60.0,
