@@ -37,9 +37,11 @@ def graph(domain_id: int, tmp_path: Path, request: pytest.FixtureRequest):
 
 
 @pytest.fixture
-def probe(domain_id: int):
-    """An rclpy probe node in the test process, on the test's domain."""
-    p = Probe(domain_id)
+def probe(domain_id: int, request: pytest.FixtureRequest):
+    """An rclpy probe node in the test process, on the test's domain (spun by the
+    SingleThreadedExecutor for tests marked `single_executor_probe`)."""
+    p = Probe(domain_id, single_executor=request.node.get_closest_marker(
+        "single_executor_probe") is not None)
     yield p
     p.close()
 

@@ -194,9 +194,12 @@ class Probe:
     Spun by rclpy's EventsExecutor in a background thread (SCALF_EXECUTOR=single: the
     SingleThreadedExecutor), as the nodes are. `subscribe` takes the CDR bytes and
     deserializes a message only when a test reads it (`last`, `snapshot`): the probe keeps up
-    with every 500 Hz topic at a fraction of the CPU the graph under test needs."""
+    with every 500 Hz topic at a fraction of the CPU the graph under test needs.
+    `single_executor=True` for callbacks that take the message info (msg, info): rclpy's
+    EventsExecutor raises SystemError on those (rclpy 7.1.6)."""
 
-    def __init__(self, domain_id: int, name: str = "test_probe") -> None:
+    def __init__(self, domain_id: int, name: str = "test_probe",
+                 single_executor: bool = False) -> None:
         import rclpy
         from rclpy.task import Future
 
@@ -204,7 +207,7 @@ class Probe:
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain_id)
         self.node = rclpy.create_node(name, context=self.context)
-        self.executor = _executor(self.context)
+        self.executor = _executor(self.context, single_executor)
         self.executor.add_node(self.node)
         self._raw: dict[str, list[bytes]] = defaultdict(list)
         self._decoded: dict[str, list[Any]] = defaultdict(list)
@@ -273,16 +276,18 @@ class Probe:
     def close(self) -> None:
         """Stop spinning and shut the context down."""
         self._stop = True
-        self._thread.join(timeout=2.0)
+        self._thread.join(timeout=30.0)  # it returns within 0.05 s of spinning time
+        if self._thread.is_alive():
+            raise RuntimeError("the probe's spin thread did not stop within 30 s")
         self.executor.shutdown()
         self.node.destroy_node()
         self._rclpy.try_shutdown(context=self.context)
 
 
-def _executor(context: Any) -> Any:
+def _executor(context: Any, single: bool = False) -> Any:
     """rclpy's EventsExecutor on `context` (the nodes' executor), or SingleThreadedExecutor
-    with SCALF_EXECUTOR=single or an rclpy without it."""
-    if os.environ.get("SCALF_EXECUTOR", "events") != "single":
+    if `single`, with SCALF_EXECUTOR=single or an rclpy without it."""
+    if not single and os.environ.get("SCALF_EXECUTOR", "events") != "single":
         try:
             from rclpy.experimental import EventsExecutor
             return EventsExecutor(context=context)

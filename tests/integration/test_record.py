@@ -283,6 +283,7 @@ def test_rosbags_reads_every_type_with_definitions_and_qos(run: RecordedRun) -> 
     assert all(len(q) >= 1 for t, q in qos.items()), "every topic has its publishers' QoS"
 
 
+@pytest.mark.single_executor_probe  # its (msg, info) callback
 def test_replay_offset_duration_loop_rate_and_generated_clock(run: RecordedRun, graph,
                                                                probe) -> None:
     """A 0.2 s window from 1.0 s, looped, at rate 0.5, with a generated /clock: each pass
