@@ -66,9 +66,20 @@ def request_stop(*_: Any) -> None:
     callbacks).
 
     A node still alive `STOP_DUMP_AFTER` s later writes every thread's stack to stderr (its
-    log), so a shutdown that hangs names the call it hangs in."""
+    log), so a shutdown that hangs names the call it hangs in.
+
+    The handler runs in the main thread between two bytecodes, possibly inside a `with
+    lock:` of the very objects it would touch (a Future's lock, which spin_until_future_
+    complete takes in add/remove_done_callback; STOP's condition in STOP.wait): taking that
+    lock here deadlocks. So a helper thread sets STOP and completes the futures, once the
+    main thread has let go of the lock."""
     if not STOP.is_set():
         faulthandler.dump_traceback_later(STOP_DUMP_AFTER, exit=False)
+    threading.Thread(target=_end_spinning, name="request_stop", daemon=True).start()
+
+
+def _end_spinning() -> None:
+    """Set STOP and complete every future spin_events waits on (request_stop's thread)."""
     STOP.set()
     for future in list(_SPINNING):
         if not future.done():
