@@ -15,6 +15,7 @@ import signal
 import subprocess
 import threading
 import time
+import warnings
 from collections import defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -154,6 +155,8 @@ class Graph:
 
     def stop(self) -> list[str]:
         """Stop every child; return a list of problems (crashes, unclean stops)."""
+        from scalf_description.ros_params import CLEANUP_LIMIT, cleanup_hung
+
         children = list(reversed(self.children))
         crashed = [(not c.stopped_by_us) and c.proc.poll() is not None for c in children]
         # SIGINT to every running child at once, then wait; SIGTERM and SIGKILL to any left.
@@ -165,7 +168,9 @@ class Graph:
                 c.stop_signal = "SIGINT"
             except ProcessLookupError:
                 pass
-        deadline = time.monotonic() + 5.0
+        # Long enough for a node's bounded clean-up (ros_params.CLEANUP_LIMIT) with its
+        # native stack dump (gdb, about 2 s here); a prompt stop does not wait for it.
+        deadline = time.monotonic() + 8.0
         for c in running:
             try:
                 c.proc.wait(timeout=max(0.0, deadline - time.monotonic()))
@@ -181,6 +186,12 @@ class Graph:
                 # The node's own stack dump (run_node, STOP_DUMP_AFTER) is in its log.
                 problems.append(f"{c.name} ignored SIGINT (needed {c.stop_signal}); "
                                 f"{c.hang_report}; its log ends:\n{c.log()[-6000:]}")
+            elif c.stop_signal == "SIGINT" and cleanup_hung(rc, c.log()):
+                # rmw's clean-up hung after the node's own work was done, and run_node's
+                # bound ended it: reported, not failed (docs/robustness.md).
+                warnings.warn(f"{c.name}: its clean-up hung in the middleware and was ended "
+                              f"after {CLEANUP_LIMIT:g} s; stacks in its log:\n"
+                              f"{c.log()[-8000:]}", stacklevel=1)
             elif c.stop_signal == "SIGINT" and rc not in (0, -signal.SIGINT, 130):
                 problems.append(f"{c.name} exited with {rc} on SIGINT")
             elif "Traceback (most recent call last)" in c.log():

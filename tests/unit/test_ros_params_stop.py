@@ -68,3 +68,54 @@ def test_a_stop_signal_inside_a_futures_lock_does_not_deadlock() -> None:
     assert out.returncode == 0, out.stderr
     assert "handler returned" in out.stdout and "stopped" in out.stdout.splitlines()[-1], \
         out.stdout + out.stderr
+
+
+def test_a_clean_up_that_hangs_is_bounded_and_names_where() -> None:
+    """A node whose clean-up after the spin hangs (a CI run's estimator, in rmw's
+    destroy_node) exits with CLEANUP_HUNG_STATUS within CLEANUP_LIMIT, its stacks written;
+    one whose clean-up returns exits 0 and writes nothing."""
+    template = textwrap.dedent("""
+        import time
+        from rclpy.node import Node
+        from scalf_description import ros_params
+        ros_params.CLEANUP_LIMIT = 0.5
+        ros_params.NATIVE_STACKS_AFTER = 1.0  # after the exit: no gdb here
+        class Stuck(Node):
+            def destroy_node(self):
+                t0 = time.monotonic()
+                while time.monotonic() - t0 < HANG:
+                    time.sleep(0.01)
+                super().destroy_node()
+        def spin(node):
+            ros_params.request_stop()  # as SIGINT does: the spin returns
+            ros_params.STOP.wait(5.0)
+        ros_params.run_node(lambda: Stuck("stuck_cleanup"), spin, args=[])
+        print("returned", flush=True)
+    """)
+    hung = subprocess.run([sys.executable, "-c", template.replace("HANG", "20.0")],
+                          capture_output=True, text=True, timeout=60)
+    from scalf_description.ros_params import CLEANUP_HUNG_STATUS
+    assert hung.returncode == CLEANUP_HUNG_STATUS, (hung.returncode, hung.stderr)
+    assert "returned" not in hung.stdout
+    assert "most recent call first" in hung.stderr and "in destroy_node" in hung.stderr, \
+        hung.stderr
+    prompt = subprocess.run([sys.executable, "-c", template.replace("HANG", "0.0")],
+                            capture_output=True, text=True, timeout=60)
+    assert prompt.returncode == 0, prompt.stderr
+    assert "returned" in prompt.stdout
+    assert "most recent call first" not in prompt.stderr, prompt.stderr
+
+
+def test_cleanup_hung_tells_a_middleware_hang_from_one_of_ours() -> None:
+    from scalf_description.ros_params import CLEANUP_HUNG_STATUS, cleanup_hung
+
+    cleanup = ("Timeout (0:00:02)!\nThread 0x1 (most recent call first):\n"
+               '  File "rclpy/node.py", line 1965 in destroy_node\n'
+               '  File "ros_params.py", line 219 in run_node\n')
+    spinning = ("Timeout (0:00:03)!\nThread 0x1 (most recent call first):\n"
+                '  File "estimator_node.py", line 80 in on_imu\n')
+    assert cleanup_hung(CLEANUP_HUNG_STATUS, cleanup)
+    assert not cleanup_hung(0, cleanup)
+    assert not cleanup_hung(CLEANUP_HUNG_STATUS, spinning)
+    assert not cleanup_hung(CLEANUP_HUNG_STATUS, cleanup + spinning)  # the last dump counts
+    assert not cleanup_hung(CLEANUP_HUNG_STATUS, "no dump")

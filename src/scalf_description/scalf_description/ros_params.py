@@ -13,7 +13,9 @@ from __future__ import annotations
 import contextlib
 import faulthandler
 import os
+import shutil
 import signal
+import subprocess
 import sys
 import threading
 import time
@@ -53,7 +55,12 @@ LOCKSTEP_QOS = with_lease(QoSProfile(depth=100, reliability=ReliabilityPolicy.RE
                                      durability=DurabilityPolicy.TRANSIENT_LOCAL))
 
 STOP = threading.Event()  # set by SIGINT / SIGTERM in nodes started through run_node
-STOP_DUMP_AFTER = 3.0  # s: stack dump of a node not gone this long after SIGINT (harness: 5 s)
+STOP_DUMP_AFTER = 3.0  # s: stack dump of a node not gone this long after SIGINT (harness: 8 s)
+# s: a node's clean-up (destroy_node, try_shutdown: the middleware's part of a stop) that has
+# not returned this long after it began dumps its stacks and exits with CLEANUP_HUNG_STATUS.
+CLEANUP_LIMIT = 2.0
+CLEANUP_HUNG_STATUS = 1  # faulthandler's exit status (dump_traceback_later(exit=True))
+NATIVE_STACKS_AFTER = 1.0  # s into a clean-up: gdb (if installed) writes the native stacks
 _SPINNING: list[Any] = []  # futures spin_events waits on; a stop signal completes them
 
 
@@ -207,11 +214,53 @@ def run_node(make_node: Callable[[], Node], spin: Callable[[Node], None] | None 
         print(f"[FATAL] {one_line(str(exc))}", file=sys.stderr)
         code = 2
     finally:
+        watcher = _bound_cleanup()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+        faulthandler.cancel_dump_traceback_later()
+        if watcher is not None:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(watcher.pid, signal.SIGKILL)  # sh and its sleep
+            watcher.wait()
     if code:
         sys.exit(code)
+
+
+def _bound_cleanup() -> subprocess.Popen | None:
+    """Bound the clean-up that follows the spin: rmw's part of it can hang.
+
+    A CI run's estimator hung for more than 5 s in `destroy_node` (rmw_destroy_node, state
+    R) after its spin had returned (docs/robustness.md, "A hang in the middleware's
+    clean-up"). From here on nothing of the node's own runs, so a clean-up still running
+    CLEANUP_LIMIT s later writes every Python stack and exits with CLEANUP_HUNG_STATUS.
+    faulthandler's timer is a C thread: it fires even while the main thread holds the GIL in
+    C++. If gdb is installed, a watcher started here writes the native stacks of a clean-up
+    still running after NATIVE_STACKS_AFTER s (the only way to see where rmw hangs); it is
+    killed when the clean-up returns."""
+    faulthandler.dump_traceback_later(CLEANUP_LIMIT, exit=True)  # replaces STOP_DUMP_AFTER
+    gdb = shutil.which("gdb")
+    if gdb is None:
+        return None
+    pid = os.getpid()
+    # The watcher shares the node's stderr (and its file offset: the dump lands in order).
+    script = (f"sleep {NATIVE_STACKS_AFTER}; kill -0 {pid} 2>/dev/null || exit 0; "
+              f"echo 'clean-up of pid {pid} still running: native stacks (gdb)' >&2; "
+              f"exec {gdb} -p {pid} -batch -ex 'thread apply all bt' >&2 2>/dev/null")
+    try:
+        return subprocess.Popen(["sh", "-c", script], stdin=subprocess.DEVNULL,
+                                stdout=subprocess.DEVNULL, start_new_session=True)
+    except OSError:
+        return None
+
+
+def cleanup_hung(status: int | None, log: str) -> bool:
+    """True if a node's exit `status` and `log` say its clean-up hung and `_bound_cleanup`
+    ended it: the stack dump's innermost frames are destroy_node or try_shutdown."""
+    if status != CLEANUP_HUNG_STATUS or "Timeout (" not in log:
+        return False
+    dump = log[log.rindex("Timeout ("):]
+    return " in destroy_node" in dump or " in try_shutdown" in dump
 
 
 @contextlib.contextmanager
