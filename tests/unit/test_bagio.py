@@ -70,6 +70,17 @@ def test_bag_round_trip_through_rosbags(reg: TypeRegistry, tmp_path: Path) -> No
     assert [m.publish_time for m in raw] == [10**18 + k for k in range(300)]
 
 
+def test_metadata_is_the_text_pyyaml_writes(reg: TypeRegistry, tmp_path: Path) -> None:
+    """metadata.yaml is written with libyaml's dumper (speed): the same text as
+    yaml.safe_dump of the same data, which rosbag2 and rosbags read."""
+    import yaml
+
+    w = _bag(reg, tmp_path / "b", 10)
+    text = (tmp_path / "b" / "metadata.yaml").read_text()
+    assert text == yaml.safe_dump(yaml.safe_load(text), sort_keys=False)
+    assert text == yaml.safe_dump(w._metadata(), sort_keys=False)
+
+
 def test_raw_messages_of_several_topics_in_one_pass(reg: TypeRegistry, tmp_path: Path) -> None:
     """raw_messages([a, b]) gives each topic's messages as raw_messages(a) does, with their
     topic names, from a closed bag and from a salvaged one (no close)."""

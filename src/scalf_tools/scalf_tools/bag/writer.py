@@ -29,6 +29,14 @@ from rosbags.rosbag2.metadata import dump_qos_v9
 
 from scalf_tools.bag.base import BAG_VERSION, INFINITE_NS, BagError
 
+# libyaml's dumper where PyYAML has it: the same text as yaml.safe_dump, about 5x faster
+# (metadata.yaml is rewritten at every flush; docs/recording.md).
+_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+
+
+def _safe_dump(data: Any, **kwargs: Any) -> str:
+    return yaml.dump(data, Dumper=_DUMPER, **kwargs)
+
 
 # --------------------------------------------------------------------------------- QoS
 def make_qos(reliability: str = "reliable", durability: str = "volatile",
@@ -46,8 +54,8 @@ def make_qos(reliability: str = "reliable", durability: str = "volatile",
 
 def qos_yaml(profiles: list[Qos]) -> str:
     """The offered_qos_profiles string of an MCAP channel (rosbag2 v9 layout)."""
-    return yaml.safe_dump(dump_qos_v9(list(profiles)), default_flow_style=False,
-                          sort_keys=False).strip() if profiles else ""
+    return _safe_dump(dump_qos_v9(list(profiles)), default_flow_style=False,
+                      sort_keys=False).strip() if profiles else ""
 
 
 # ------------------------------------------------------------------------------ writing
@@ -162,7 +170,7 @@ class BagWriter:
         """Write the MCAP summary and footer and the final metadata.yaml."""
         if self.closed:
             return
-        self._writer.add_metadata("rosbag2", {"serialized_metadata": yaml.safe_dump(
+        self._writer.add_metadata("rosbag2", {"serialized_metadata": _safe_dump(
             self._metadata()["rosbag2_bagfile_information"], sort_keys=False)})
         self._writer.finish()
         if self._fsync:
@@ -206,5 +214,5 @@ class BagWriter:
 
     def _write_metadata(self) -> None:
         tmp = self.path / "metadata.yaml.tmp"
-        tmp.write_text(yaml.safe_dump(self._metadata(), sort_keys=False), encoding="utf-8")
+        tmp.write_text(_safe_dump(self._metadata(), sort_keys=False), encoding="utf-8")
         tmp.replace(self.path / "metadata.yaml")
