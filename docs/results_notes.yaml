@@ -1,18 +1,19 @@
 # Hand-written notes merged into docs/results.md by scripts/results.sh ({scenario: text}).
 # They explain the numbers of the latest runs: update them when the numbers change.
 eight_shape: >
-  Passes: the torso crosses the start x at the end of the 8 with y = 0.040 m (goal 0.10 m,
-  paper -0.239 m). The circles track: vy +0.098 / -0.097 m/s for +-0.1 and yaw rate 0.0997 /
-  -0.0990 rad/s for +-0.1 (segment means, ground truth). Two controller terms that are not
-  in the paper did it (docs/architecture.md §5): an integral in the foot placement (planner
-  k_yi 0.5, only within 0.08 m/s of the command, at most 0.05 m) and an integral of the
-  yaw-rate error in the VMC (k_iomega 1000 N m/rad). Before them the first circle made vy
-  +0.041 m/s for +0.1 and turned at 0.0975 rad/s, and the return error was 0.255 m. The
-  reversal is by timer after one commanded circle (2 pi / 0.1 = 62.83 s after the first
-  command at 0.5 s; the paper reverses by timer and body position). The figure is
-  sensitive: the same 8 with the placement integral limited to 0.10 m and integrating within
-  0.15 m/s returned within 0.002 m, but that integral wound up in the pendulum strike
-  (recovery 2.4 s in the in-process harness), so the limits were tightened.
+  Fails: the torso crosses the start x at the end of the 8 with y = 0.170 m (goal 0.10 m,
+  paper -0.239 m). The second circle starts "by timer and body position", as the paper's:
+  not before 80 % of one commanded circle, at the first estimated pose (/odom) back at the
+  start x moving +x; in this run at 63.98 s. The circles track (segment means, ground
+  truth): vy +0.098 / -0.097 m/s for +-0.1 and yaw rate 0.0996 / -0.0990 rad/s for +-0.1.
+  Earlier results reversed by timer alone, one commanded circle (2 pi / 0.1 = 62.83 s) after
+  the first command, and returned within 0.040 m; a variant of that 8 with another start
+  closed at 0.19 m (issue 17), so the figure depended on where the timer put the second
+  circle's start. What makes the return 0.17 m with the pose-triggered reversal is not
+  measured yet. Two controller terms that are not in the paper act here (docs/architecture.md
+  §5): an integral in the foot placement (planner k_yi 0.5, only within 0.08 m/s of the
+  command, at most 0.05 m) and an integral of the yaw-rate error in the VMC (k_iomega
+  1000 N m/rad); before them the first circle made vy +0.041 m/s for +0.1.
 pendulum_impact: >
   Recovery 1.4 s against the paper's about 4 s, and a 5.8 deg tilt against about 10 deg
   (same 60 kg mass and 1.4 m pivot; the paper gives no release angle, ours is 60 deg, which
