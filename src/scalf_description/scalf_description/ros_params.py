@@ -214,21 +214,31 @@ def run_node(make_node: Callable[[], Node], spin: Callable[[Node], None] | None 
         print(f"[FATAL] {one_line(str(exc))}", file=sys.stderr)
         code = 2
     finally:
-        watcher = _bound_cleanup()
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        with bounded_cleanup():
+            if node is not None:
+                node.destroy_node()
+            rclpy.try_shutdown()
+    if code:
+        sys.exit(code)
+
+
+@contextlib.contextmanager
+def bounded_cleanup() -> Iterator[None]:
+    """Bound the clean-up that follows the spin (destroy_node, try_shutdown): rmw's part of
+    it can hang (`_start_cleanup_watch`). Every node's main() wraps its clean-up in it."""
+    watcher = _start_cleanup_watch()
+    try:
+        yield
+    finally:
         faulthandler.cancel_dump_traceback_later()
         if watcher is not None:
             with contextlib.suppress(ProcessLookupError):
                 os.killpg(watcher.pid, signal.SIGKILL)  # sh and its sleep
             watcher.wait()
-    if code:
-        sys.exit(code)
 
 
-def _bound_cleanup() -> subprocess.Popen | None:
-    """Bound the clean-up that follows the spin: rmw's part of it can hang.
+def _start_cleanup_watch() -> subprocess.Popen | None:
+    """Arm the clean-up's bound; start the native-stack watcher if gdb is installed.
 
     A CI run's estimator hung for more than 5 s in `destroy_node` (rmw_destroy_node, state
     R) after its spin had returned (docs/robustness.md, "A hang in the middleware's
@@ -255,7 +265,7 @@ def _bound_cleanup() -> subprocess.Popen | None:
 
 
 def cleanup_hung(status: int | None, log: str) -> bool:
-    """True if a node's exit `status` and `log` say its clean-up hung and `_bound_cleanup`
+    """True if a node's exit `status` and `log` say its clean-up hung and `bounded_cleanup`
     ended it: the stack dump's innermost frames are destroy_node or try_shutdown."""
     if status != CLEANUP_HUNG_STATUS or "Timeout (" not in log:
         return False

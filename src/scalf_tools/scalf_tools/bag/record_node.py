@@ -41,7 +41,7 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSPro
 from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 
-from scalf_description.ros_params import ConfigError, P, declare_all
+from scalf_description.ros_params import ConfigError, P, bounded_cleanup, declare_all
 from scalf_tools.bag import BagError, BagWriter, make_qos
 from scalf_tools.msg_utils import msg_class
 from scalf_tools.node_utils import declare_string_array
@@ -385,8 +385,10 @@ def main(args: list[str] | None = None) -> None:
     finally:
         if node is not None:
             node.finish()
-            node.destroy_node()
-        rclpy.try_shutdown()
+        with bounded_cleanup():  # the bag is closed: only rmw's clean-up is left
+            if node is not None:
+                node.destroy_node()
+            rclpy.try_shutdown()
     sys.exit(code)
 
 

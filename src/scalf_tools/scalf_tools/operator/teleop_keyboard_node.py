@@ -34,7 +34,7 @@ from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
 from std_srvs.srv import SetBool, Trigger
 
-from scalf_description.ros_params import ConfigError, P, declare_all
+from scalf_description.ros_params import ConfigError, P, bounded_cleanup, declare_all
 from scalf_msgs.msg import GaitRequest, GaitState
 from scalf_tools.operator.teleop_core import (GAIT_NAMES, HELP, GaitView, KeyDecoder, TeleopConfig,
                                      TeleopCore, status_line)
@@ -241,8 +241,10 @@ def main(args: list[str] | None = None) -> None:
         print(NOT_A_TTY, file=sys.stderr)
         sys.exit(2)
     stop = threading.Event()
+    # A thread sets the event: the handler runs in the main thread, possibly inside a
+    # set() of an earlier signal that holds the event's lock (ros_params.request_stop).
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
-        signal.signal(sig, lambda *_: stop.set())
+        signal.signal(sig, lambda *_: threading.Thread(target=stop.set, daemon=True).start())
     try:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     except Exception as exc:  # noqa: BLE001 - rcl reports bad --ros-args here
@@ -266,9 +268,10 @@ def main(args: list[str] | None = None) -> None:
         executor.shutdown(timeout_sec=1.0)
         if spinner is not None:
             spinner.join(timeout=2.0)
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        with bounded_cleanup():
+            if node is not None:
+                node.destroy_node()
+            rclpy.try_shutdown()
     if code:
         sys.exit(code)
     print(f"[teleop] bye (last request: "
