@@ -24,7 +24,9 @@ import time
 
 import numpy as np
 
-from scalf_gait_fsm.gait_core import Gait, GaitFsm, load_gait_fsm_config
+from scalf_gait_fsm.gait_config import load_gait_fsm_config
+from scalf_gait_fsm.gait_core import GaitFsm
+from scalf_gait_fsm.gait_types import Gait
 from scalf_tools.evaluation.criteria import FALL_HEIGHT
 from scalf_tools.inprocess import InProcessHarness
 

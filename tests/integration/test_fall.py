@@ -15,7 +15,7 @@ from std_srvs.srv import Trigger
 
 from graph_helpers import QOS, Operator, ns_of, start_graph, trot
 from harness import wait_for
-from scalf_gait_fsm.gait_core import quat_to_rpy
+from scalf_gait_fsm.gait_types import quat_to_rpy
 from scalf_msgs.msg import GaitRequest, GaitState, TorsoState
 from scalf_tools.bag import open_bag
 from scalf_tools.evaluation.metrics import metric_falls_detected

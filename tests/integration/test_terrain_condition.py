@@ -17,7 +17,7 @@ from sensor_msgs.msg import Range
 from graph_helpers import QOS, Operator, ns_of, start_full_graph
 from harness import wait_for
 from scalf_description.params import load_robot_params
-from scalf_gait_fsm.gait_core import GaitFsmConfig
+from scalf_gait_fsm.gait_config import GaitFsmConfig
 from scalf_gait_fsm.terrain_ahead import TerrainAhead, load_terrain_ahead_config
 from scalf_msgs.msg import FootContacts, GaitRequest, GaitState, TorsoState
 from scalf_sim import mjcf

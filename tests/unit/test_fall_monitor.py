@@ -7,7 +7,9 @@ import math
 import pytest
 
 from scalf_gait_fsm.fall_monitor import FallInput, FallLimits, FallMonitor
-from scalf_gait_fsm.gait_core import Gait, GaitFsm, GaitFsmConfig, OdomState, rpy_to_quat
+from scalf_gait_fsm.gait_config import GaitFsmConfig
+from scalf_gait_fsm.gait_core import GaitFsm
+from scalf_gait_fsm.gait_types import Gait, OdomState, rpy_to_quat
 
 LIM = FallLimits(max_tilt=0.9, min_height=0.45, unloaded_time=0.5, max_speed=10.0,
                  confirm_time=0.1)

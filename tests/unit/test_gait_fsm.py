@@ -10,19 +10,20 @@ import pytest
 import yaml
 from scipy.integrate import solve_ivp
 
-from scalf_gait_fsm.gait_core import (
+from scalf_gait_fsm.gait_config import (
+    GaitFsmConfig,
+    default_config_path,
+    load_gait_fsm_config,
+)
+from scalf_gait_fsm.gait_core import GaitFsm
+from scalf_gait_fsm.gait_timing import flight_timing, heights_from_velocities
+from scalf_gait_fsm.gait_types import (
     G1,
     G2,
     Gait,
-    GaitFsm,
-    GaitFsmConfig,
     GaitRequest,
     GaitState,
     OdomState,
-    default_config_path,
-    flight_timing,
-    heights_from_velocities,
-    load_gait_fsm_config,
     quat_to_rpy,
     rpy_to_quat,
 )

@@ -8,7 +8,7 @@ import pytest
 
 msg = pytest.importorskip("scalf_msgs.msg", reason="scalf_msgs not built (scripts/setup.sh)")
 
-from scalf_gait_fsm.gait_core import Gait, GaitRequest, GaitState  # noqa: E402
+from scalf_gait_fsm.gait_types import Gait, GaitRequest, GaitState  # noqa: E402
 from scalf_gait_fsm.gait_state_msg import fill_gait_state_msg, gait_state_from_msg  # noqa: E402
 from scalf_planner.leg_targets_msg import fill_leg_targets_msg, leg_targets_from_msg  # noqa: E402
 from scalf_planner.planner_core import LegTargets  # noqa: E402

@@ -9,15 +9,14 @@ import pytest
 import yaml
 
 from scalf_description.params import load_robot_params
-from scalf_gait_fsm.gait_core import (
+from scalf_gait_fsm.gait_config import GaitFsmConfig
+from scalf_gait_fsm.gait_core import GaitFsm
+from scalf_gait_fsm.gait_timing import Timing, flight_timing
+from scalf_gait_fsm.gait_types import (
     Gait,
-    GaitFsm,
-    GaitFsmConfig,
     GaitRequest,
     GaitState,
     OdomState,
-    Timing,
-    flight_timing,
     rpy_to_quat,
 )
 from scalf_planner.planner_core import (

@@ -277,7 +277,7 @@ def test_declared_params_agree_with_the_nodes() -> None:
     from scalf_estimator import estimator_node
     from scalf_estimator.estimator_core import EstimatorConfig
     from scalf_gait_fsm import gait_fsm_node
-    from scalf_gait_fsm.gait_core import GaitFsmConfig
+    from scalf_gait_fsm.gait_config import GaitFsmConfig
     from scalf_gait_fsm.terrain_ahead import TerrainAheadConfig
     from scalf_planner.planner_core import PlannerConfig
     from scalf_sim import sim_node

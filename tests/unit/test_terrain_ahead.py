@@ -13,7 +13,9 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from scalf_description.params import load_robot_params
-from scalf_gait_fsm.gait_core import Gait, GaitFsm, GaitFsmConfig, GaitRequest, OdomState
+from scalf_gait_fsm.gait_config import GaitFsmConfig
+from scalf_gait_fsm.gait_core import GaitFsm
+from scalf_gait_fsm.gait_types import Gait, GaitRequest, OdomState
 from scalf_gait_fsm.terrain_ahead import (
     INVALID_KINDS, TerrainAhead, TerrainAheadConfig, load_terrain_ahead_config)
 

@@ -1,6 +1,6 @@
-# Gait state machine parameters (scalf_gait_fsm.gait_core.GaitFsmConfig, same names).
+# Gait state machine parameters (scalf_gait_fsm.gait_config.GaitFsmConfig, same names).
 # ROS 2 parameter file (gait_fsm node: --params-file); the pure loader is
-# scalf_gait_fsm.gait_core.load_gait_fsm_config(). SI units, REP-103 frames (z up).
+# scalf_gait_fsm.gait_config.load_gait_fsm_config(). SI units, REP-103 frames (z up).
 # "paper" = Chen et al. 2019 (SCalf-III flying trot); "chosen" = the paper gives no value.
 /**:
   ros__parameters:

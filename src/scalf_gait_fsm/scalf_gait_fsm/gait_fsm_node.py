@@ -38,8 +38,9 @@ from scalf_description.ros_params import (
     robot_params_param, run_node, share_file, spin_events, stamp_to_ns)
 from scalf_gait_fsm.gait_state_msg import fill_gait_state_msg
 from scalf_gait_fsm.odom_state_msg import odom_state_from_msg
-from scalf_gait_fsm.gait_core import (
-    Gait, GaitFsm, GaitFsmConfig, GaitRequest as Req)
+from scalf_gait_fsm.gait_config import GaitFsmConfig
+from scalf_gait_fsm.gait_core import GaitFsm
+from scalf_gait_fsm.gait_types import Gait, GaitRequest as Req
 from scalf_gait_fsm.terrain_ahead import TerrainAhead, TerrainAheadConfig, TerrainReading
 from scalf_msgs.msg import FootContacts, GaitRequest, GaitState, TorsoState
 

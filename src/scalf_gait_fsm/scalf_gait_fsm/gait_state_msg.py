@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from scalf_gait_fsm.gait_core import Gait, GaitRequest, GaitState
+from scalf_gait_fsm.gait_types import Gait, GaitRequest, GaitState
 
 
 def fill_gait_state_msg(msg: Any, gs: GaitState) -> Any:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from scalf_gait_fsm.gait_core import OdomState
+from scalf_gait_fsm.gait_types import OdomState
 from scalf_gait_fsm.terrain_ahead import TerrainReading
 
 

@@ -52,7 +52,7 @@ class TerrainAheadConfig:
     def from_mapping(cls, m: Mapping[str, Any]) -> TerrainAheadConfig:
         """From gait_fsm.yaml's mapping (/**: ros__parameters:) or a flat mapping: takes its
         own keys, ignores the gait FSM's, rejects the rest (typos must not pass)."""
-        from scalf_gait_fsm.gait_core import GaitFsmConfig, _IGNORED_KEYS
+        from scalf_gait_fsm.gait_config import GaitFsmConfig, _IGNORED_KEYS
 
         if "/**" in m:
             m = m["/**"]
@@ -91,7 +91,7 @@ class TerrainAheadConfig:
 def load_terrain_ahead_config(path: str | Path | None = None) -> TerrainAheadConfig:
     """Read the range sensor entries of a gait_fsm.yaml (default: the gait FSM's) into a
     validated config."""
-    from scalf_gait_fsm.gait_core import read_config_file
+    from scalf_gait_fsm.gait_config import read_config_file
 
     return TerrainAheadConfig.from_mapping(read_config_file(path))
 

@@ -13,7 +13,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from scalf_description.params import package_config
-from scalf_gait_fsm.gait_core import Timing, heights_from_velocities
+from scalf_gait_fsm.gait_timing import Timing, heights_from_velocities
 
 _PACKAGE = "scalf_planner"
 _IGNORED_KEYS = frozenset({"use_sim_time", "robot_params_file"})

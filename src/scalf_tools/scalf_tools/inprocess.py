@@ -27,7 +27,8 @@ import numpy as np
 
 from scalf_description.params import RobotParams, load_robot_params
 from scalf_description.kinematics import LegKinematics
-from scalf_gait_fsm.gait_core import GaitFsm, load_gait_fsm_config
+from scalf_gait_fsm.gait_config import load_gait_fsm_config
+from scalf_gait_fsm.gait_core import GaitFsm
 from scalf_gait_fsm.gait_state_msg import fill_gait_state_msg, gait_state_from_msg
 from scalf_gait_fsm.odom_state_msg import odom_state_from_msg
 from scalf_msgs.msg import (
