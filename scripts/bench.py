@@ -36,9 +36,10 @@ import time
 from pathlib import Path
 from typing import Any
 
+from scalf_tools.graph import CONTROL_GRAPH, TOOL_NODES, control_names
+
 ROOT = Path(__file__).resolve().parent.parent
-NODES = ("sim", "estimator", "vmc", "gait_fsm", "planner", "state_publisher", "record",
-         "runner")
+NODES = tuple(n.name for n in CONTROL_GRAPH + TOOL_NODES) + ("runner",)  # CPU columns
 TARGETS = {"lockstep_rtf_500": 2.0, "qp_median_us": 15.0, "qp_p99_us": 50.0,
            "inprocess_rtf": 20.0, "realtime_missed_percent": 1.0}
 
@@ -226,7 +227,7 @@ def profile(out: Path, seconds: float, env: dict[str, str]) -> dict[str, Any]:
     penv = dict(env, SCALF_PROFILE=str(pdir))
     rows = lockstep(out, [500], seconds, penv, tag="_profiled", gaits=("trot",))
     res: dict[str, Any] = {"run": rows[0] if rows else {}, "nodes": {}}
-    for node in ("sim", "estimator", "vmc", "gait_fsm", "planner"):
+    for node in control_names():
         f = pdir / f"{node}.prof"
         if f.exists():
             res["nodes"][node] = profile_summary(f)

@@ -30,11 +30,10 @@ from pathlib import Path
 
 import yaml
 
+from scalf_tools.graph import CONTROL_GRAPH, TOOL_NODES
+
 ROOT = Path(__file__).resolve().parents[1]
-NODES = {"sim": "scalf_sim/sim", "estimator": "scalf_estimator/estimator",
-         "gait_fsm": "scalf_gait_fsm/gait_fsm", "planner": "scalf_planner/planner",
-         "vmc": "scalf_vmc/vmc", "state_publisher": "scalf_description/state_publisher",
-         "record": "scalf_tools/record"}
+NODES = {n.name: f"{n.package}/{n.name}" for n in CONTROL_GRAPH + TOOL_NODES}  # -> pkg/exe
 # Topics the graph publishes once per control tick (the bag must hold one per tick).
 PER_TICK = ("/clock", "/joint_states", "/imu", "/foot_contacts", "/ground_truth/odom",
             "/terrain_range", "/odom", "/torso_state", "/gait_state", "/leg_targets",

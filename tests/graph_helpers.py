@@ -10,13 +10,13 @@ from scipy.spatial.transform import Rotation
 
 from harness import wait_for
 from scalf_msgs.msg import GaitRequest, GaitState
+from scalf_tools.graph import CONTROL_GRAPH
 
 QOS = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)  # a slow probe loses nothing
 # VMC parameters for a graph without the gait FSM and planner: it holds a stand, not waiting
 # for them at its start.
 NO_GAIT_NODES = {"expect_gait_inputs": False}
-NODES = (("scalf_sim", "sim"), ("scalf_estimator", "estimator"), ("scalf_vmc", "vmc"),
-         ("scalf_gait_fsm", "gait_fsm"), ("scalf_planner", "planner"))
+NODES = tuple((n.package, n.name) for n in CONTROL_GRAPH)  # (package, executable), start order
 
 
 def ns_of(msg) -> int:
@@ -42,7 +42,8 @@ def wait_for_gait_nodes(node, timeout: float = 60.0) -> None:
 
 
 def start_full_graph(graph, sim_params: dict | None = None) -> None:
-    """Start every node of the graph with `ros2 run` (lockstep)."""
+    """Start every node of the graph with `ros2 run` (lockstep), in start order (the VMC,
+    whose first command starts the run, last)."""
     params = {"command_timeout": 2.0}
     params.update(sim_params or {})
     for pkg, exe in NODES:
@@ -138,9 +139,8 @@ def start_graph(graph, probe, sim: dict | None = None, vmc: dict | None = None) 
     then the VMC, whose first command starts the run, once the probe has tick 0 and sees
     their publishers: the probe records the run from its first tick."""
     graph.start("scalf_sim", "sim", params={"command_timeout": 2.0, **(sim or {})})
-    for pkg, exe in NODES[1:]:
-        if exe != "vmc":
-            graph.start(pkg, exe)
+    for pkg, exe in NODES[1:-1]:
+        graph.start(pkg, exe)
     wait_for(lambda: probe.count("/ground_truth/odom") > 0, 60.0, "tick 0 at the probe")
     wait_for(lambda: all(probe.node.count_publishers(t) for t in (
         "/torso_state", "/gait_state", "/leg_targets")), 60.0, "the estimator, FSM, planner")

@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from scalf_tools.dds_env import localhost_dds_env
+from scalf_tools.graph import CONTROL_GRAPH, node
 from scalf_tools.operator.processes import (TAG, Processes, RunError, _died, group_cpu_s, ros_cmd,
                                             say, wait_until)
 from scalf_tools.operator.ros_operator import Operator
@@ -36,8 +37,6 @@ from scalf_tools.scenario.model import Scenario
 from scalf_tools.scenario.parse import add_profile_argument, load_scenario
 from scalf_tools.scenario.validate import ScenarioError
 
-NODES = (("scalf_sim", "sim"), ("scalf_estimator", "estimator"), ("scalf_gait_fsm", "gait_fsm"),
-         ("scalf_planner", "planner"), ("scalf_vmc", "vmc"))  # in start order
 
 
 def _progress(sc: Scenario, t: float, wall0: float, nxt: str, final: bool = False) -> None:
@@ -70,15 +69,18 @@ def run_graph(sc: Scenario, out: Path, domain_id: int, timeout: float,
         # recorder follows every topic. The state publisher (/robot_description, /tf_static,
         # /tf) is not a controller: it makes the bag show the robot in Foxglove and RViz
         # (docs/foxglove.md).
-        rec = procs.start("record", ros_cmd("scalf_tools", "record", {"output": str(bag)}))
+        rec = procs.start("record", ros_cmd(node("record").package, "record",
+                                            {"output": str(bag)}))
         op = Operator(domain_id)
         watch = op.watch_pose(sc)   # `when` events: /odom, subscribed before the graph starts
         sim_params = sc.sim_params()
         sim_params.setdefault("command_timeout", 5.0)
-        sim = procs.start("sim", ros_cmd("scalf_sim", "sim", sim_params))
-        procs.start("state_publisher", ros_cmd("scalf_description", "state_publisher", {}))
-        for pkg, exe in NODES[1:4]:
-            procs.start(exe, ros_cmd(pkg, exe, sc.params.get(exe, {})))
+        sim = procs.start("sim", ros_cmd(node("sim").package, "sim", sim_params))
+        procs.start("state_publisher", ros_cmd(node("state_publisher").package,
+                                               "state_publisher", {}))
+        for n in CONTROL_GRAPH:
+            if n.name != "sim" and not n.closes_loop:
+                procs.start(n.name, ros_cmd(n.package, n.name, sc.params.get(n.name, {})))
         # The recorder subscribes to a topic once it has a publisher: the sim's, the state
         # publisher's, ours (the runner's) and the controllers' are up now; the VMC's
         # (/joint_commands, /torso_wrench, /force_distribution) appear with it; its first
@@ -103,7 +105,8 @@ def run_graph(sc: Scenario, out: Path, domain_id: int, timeout: float,
             if e.action == "push":
                 op.push(e.t, e.value)
                 facts["events"].append({"t": e.t, "what": e.describe(), "published_at": 0.0})
-        pkg, exe = NODES[4]
+        (last,) = [n for n in CONTROL_GRAPH if n.closes_loop]
+        pkg, exe = last.package, last.name
         facts["vmc_restarts"] = 0
         for attempt in range(4):
             vmc = procs.start(exe if attempt == 0 else f"{exe}-{attempt}",

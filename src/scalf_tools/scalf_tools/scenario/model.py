@@ -6,6 +6,7 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
+from scalf_tools.graph import control_names, node
 from scalf_tools.scenario.triggers import When
 
 GAITS: dict[str, int] = {"stand": 0, "trot": 1, "flying_trot": 2, "auto": 3}
@@ -21,8 +22,8 @@ WORLD_PARAMS: dict[str, dict[str, str]] = {
     "pendulum": {"pendulum_mass": "pendulum_mass", "pendulum_height": "pendulum_height",
                  "pendulum_x": "pendulum_x"},
 }
-NODES = ("sim", "estimator", "vmc", "gait_fsm", "planner")
-NODE_PACKAGES: dict[str, str] = {n: f"scalf_{n}" for n in NODES}   # node (= executable) -> pkg
+NODES = control_names()  # the nodes a scenario's `params:` may set (scalf_tools.graph)
+NODE_PACKAGES: dict[str, str] = {n: node(n).package for n in NODES}  # node (= exe) -> pkg
 TOP_KEYS = ("name", "description", "paper", "world", "world_params", "duration", "events",
             "checks", "params", "allow_fall", "profile")
 # The sim's sensor and actuator profiles (scalf_sim.profile.PROFILES, docs/sim_profiles.md).
