@@ -17,7 +17,7 @@ import sys
 
 import numpy as np
 
-from scalf_estimator.estimator_core import load_estimator_config
+from scalf_estimator.estimator_config import load_estimator_config
 from scalf_tools.inprocess import InProcessHarness
 
 

@@ -17,15 +17,10 @@ from scipy.spatial.transform import Rotation
 
 from scalf_description.kinematics import LegKinematics
 from scalf_description.params import load_robot_params
-from scalf_estimator.estimator_core import (
-    FAULT_CONTACT,
-    FAULT_IMU_DROPOUT,
-    FAULT_SLIP,
-    EstimatorConfig,
-    EstimatorCore,
-    load_estimator_config,
-    quat_to_matrix,
-)
+from scalf_estimator.attitude import quat_to_matrix
+from scalf_estimator.estimator_config import EstimatorConfig, load_estimator_config
+from scalf_estimator.estimator_core import EstimatorCore
+from scalf_estimator.estimator_types import FAULT_CONTACT, FAULT_IMU_DROPOUT, FAULT_SLIP
 
 DT = 0.002  # 500 Hz
 PARAMS = load_robot_params()
@@ -143,7 +138,7 @@ def test_config_file_matches_dataclass() -> None:
     assert cfg == EstimatorConfig()
     import yaml
 
-    from scalf_estimator.estimator_core import default_config_path
+    from scalf_estimator.estimator_config import default_config_path
 
     with open(default_config_path(), encoding="utf-8") as f:
         params = yaml.safe_load(f)["/**"]["ros__parameters"]

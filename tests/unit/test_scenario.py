@@ -275,7 +275,7 @@ def test_declared_params_agree_with_the_nodes() -> None:
 
     pytest.importorskip("rclpy")
     from scalf_estimator import estimator_node
-    from scalf_estimator.estimator_core import EstimatorConfig
+    from scalf_estimator.estimator_config import EstimatorConfig
     from scalf_gait_fsm import gait_fsm_node
     from scalf_gait_fsm.gait_config import GaitFsmConfig
     from scalf_gait_fsm.terrain_ahead import TerrainAheadConfig

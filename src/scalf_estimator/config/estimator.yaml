@@ -1,6 +1,6 @@
 # Parameters of the torso state estimator (scalf_estimator, EstimatorCore).
 # ROS 2 params file: `ros2 run scalf_estimator estimator --ros-args --params-file <this>`;
-# the pure loader scalf_estimator.estimator_core.load_estimator_config() reads it too.
+# the pure loader scalf_estimator.estimator_config.load_estimator_config() reads it too.
 # Every key is a field of EstimatorConfig (unknown keys are an error). Gravity and the
 # foot radius come from scalf_description/config/robot.yaml, not from here.
 # Noise values are standard deviations; "/sqrt(Hz)" ones are continuous-time densities

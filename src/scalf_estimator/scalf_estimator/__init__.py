@@ -1,1 +1,2 @@
-"""SCalf torso state estimator: pure-Python core (estimator_core) and its ROS 2 node."""
+"""SCalf torso state estimator: pure-Python core (the estimator_core facade and its parts) and
+its ROS 2 node."""

@@ -29,9 +29,10 @@ from scalf_description.params import JOINT_NAMES, joint_order
 from scalf_description.ros_params import (
     LOCKSTEP_QOS, ConfigError, P, declare_all, declare_dataclass, load_robot, robot_params_param,
     run_node, share_file, spin_events, stamp_to_ns)
-from scalf_estimator.estimator_core import (
-    FAULT_CONTACT, ContactDebounce, EstimatorConfig, EstimatorCore, contact_flag_mismatch,
-    contact_trust)
+from scalf_estimator.contacts import ContactDebounce, contact_flag_mismatch, contact_trust
+from scalf_estimator.estimator_config import EstimatorConfig
+from scalf_estimator.estimator_core import EstimatorCore
+from scalf_estimator.estimator_types import FAULT_CONTACT
 from scalf_estimator.torso_state_msg import fill_torso_state_msg
 from scalf_msgs.msg import FootContacts, GaitState, TorsoState
 

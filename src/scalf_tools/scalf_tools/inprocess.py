@@ -36,8 +36,9 @@ from scalf_msgs.msg import (
 from scalf_gait_fsm.terrain_ahead import TerrainAhead, load_terrain_ahead_config
 from scalf_planner.leg_targets_msg import fill_leg_targets_msg, leg_targets_from_msg
 from scalf_planner.planner_core import PlannerCore, load_planner_config
-from scalf_estimator.estimator_core import (
-    ContactDebounce, EstimatorCore, contact_trust, load_estimator_config)
+from scalf_estimator.contacts import ContactDebounce, contact_trust
+from scalf_estimator.estimator_config import load_estimator_config
+from scalf_estimator.estimator_core import EstimatorCore
 from scalf_estimator.torso_state_msg import fill_torso_state_msg
 from scalf_sim.profile import SimProfile, load_profile
 from scalf_sim.sim_core import SimCore

@@ -147,7 +147,8 @@ class EventPlayer:
 
 def build_harness(setup: InProcessSetup) -> Any:
     """The harness with the scenario's core configs (the nodes' values, not the defaults)."""
-    from scalf_estimator.estimator_core import ContactDebounce, EstimatorCore
+    from scalf_estimator.contacts import ContactDebounce
+    from scalf_estimator.estimator_core import EstimatorCore
     from scalf_gait_fsm.gait_core import GaitFsm
     from scalf_planner.planner_core import PlannerCore
     from scalf_tools.inprocess import InProcessHarness

@@ -191,7 +191,7 @@ def build_setup(sc: Scenario, seed: int | None = None,
                 overrides: dict[str, dict[str, Any]] | None = None) -> InProcessSetup:
     """The harness arguments and core configs of a scenario; `seed` replaces the sim's
     `seed` (the IMU noise generator). Raises InProcessUnsupported naming a parameter."""
-    from scalf_estimator.estimator_core import EstimatorConfig, load_estimator_config
+    from scalf_estimator.estimator_config import EstimatorConfig, load_estimator_config
     from scalf_gait_fsm.gait_config import GaitFsmConfig, load_gait_fsm_config
     from scalf_planner.planner_core import PlannerConfig, load_planner_config
 
