@@ -14,7 +14,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from scalf_tools.bag import Bag, BagMessage
+from scalf_tools.bag import Bag
 
 
 def _stamp(msg: Any) -> int:
@@ -121,12 +121,11 @@ def _unique_by_stamp(items: list[tuple[int, Any]]) -> list[tuple[int, Any]]:
     return out
 
 
-def _load_pose(bag: Bag, topic: str, msgs: list[BagMessage] | None = None) -> Pose | None:
-    """The Odometry series of `topic`; from `msgs` (already read) if given, else the bag."""
+def _load_pose(bag: Bag, topic: str) -> Pose | None:
     if topic not in bag.topics or not bag.topics[topic].count:
         return None
-    source = bag.messages([topic]) if msgs is None else msgs
-    items = _unique_by_stamp([(_stamp(o), o) for o in (bag.deserialize(m) for m in source)])
+    items = _unique_by_stamp([(_stamp(o), o) for o in
+                              (bag.deserialize(m) for m in bag.messages([topic]))])
     if not items:
         return None
     stamp = np.array([s for s, _ in items], dtype=np.int64)
@@ -141,38 +140,21 @@ def _load_pose(bag: Bag, topic: str, msgs: list[BagMessage] | None = None) -> Po
     return Pose(topic, stamp * 1e-9, stamp, pos, quat, v, w)
 
 
-def _read_topics(bag: Bag, topics: list[str]) -> dict[str, list[BagMessage]]:
-    """The messages of `topics`, by topic, in one pass over the bag (every chunk holds every
-    topic: a pass per topic decompressed each chunk once per topic)."""
-    out: dict[str, list[BagMessage]] = {t: [] for t in topics}
-    if topics:
-        for m in bag.messages(topics):
-            out[m.topic].append(m)
-    return out
-
-
 def load_run(bag: Bag, latency_topics: tuple[str, ...] = (
         "/joint_states", "/odom", "/joint_commands", "/clock")) -> RunData:
     """Extract the series the metrics need (absent topics stay None)."""
     topics = {name: info.count for name, info in bag.topics.items()}
     run = RunData(bag=bag, topics=topics)
-    # The true contact forces where the sim published them (a sensor profile with noisy,
-    # delayed force sensing), else the sensor's, which are then the truth.
-    fc_topic = ("/ground_truth/foot_contacts" if topics.get("/ground_truth/foot_contacts")
-                else "/foot_contacts")
-    raw = _read_topics(bag, [t for t in ("/ground_truth/odom", "/odom", "/cmd_vel",
-                                         "/gait_state", "/leg_targets", fc_topic,
-                                         "/force_distribution") if topics.get(t)])
-    run.gt = _load_pose(bag, "/ground_truth/odom", raw.pop("/ground_truth/odom", []))
-    run.est = _load_pose(bag, "/odom", raw.pop("/odom", []))
+    run.gt = _load_pose(bag, "/ground_truth/odom")
+    run.est = _load_pose(bag, "/odom")
     if topics.get("/cmd_vel"):
-        rows = [(m.log_time, bag.deserialize(m)) for m in raw.pop("/cmd_vel")]
+        rows = [(m.log_time, bag.deserialize(m)) for m in bag.messages(["/cmd_vel"])]
         run.refs["/cmd_vel"] = Step("/cmd_vel", np.array([t for t, _ in rows]) * 1e-9,
                                     np.array([[o.linear.x, o.linear.y, o.angular.z]
                                               for _, o in rows]))
     if topics.get("/gait_state"):
         rows = _unique_by_stamp([(_stamp(o), o) for o in
-                                 (bag.deserialize(m) for m in raw.pop("/gait_state"))])
+                                 (bag.deserialize(m) for m in bag.messages(["/gait_state"]))])
         t = np.array([s for s, _ in rows]) * 1e-9
         run.refs["/gait_state.cmd_vel"] = Step("/gait_state.cmd_vel", t, np.array(
             [[o.cmd_vel.linear.x, o.cmd_vel.linear.y, o.cmd_vel.angular.z] for _, o in rows]))
@@ -182,18 +164,22 @@ def load_run(bag: Bag, latency_topics: tuple[str, ...] = (
             [str(getattr(o, "fall_reason", "")) for _, o in rows])
     if topics.get("/leg_targets"):
         rows = _unique_by_stamp([(_stamp(o), o) for o in
-                                 (bag.deserialize(m) for m in raw.pop("/leg_targets"))])
+                                 (bag.deserialize(m) for m in bag.messages(["/leg_targets"]))])
         run.refs["/leg_targets"] = Step("/leg_targets", np.array([s for s, _ in rows]) * 1e-9,
                                         np.array([[o.vx, o.vy, o.yaw_rate] for _, o in rows]))
+    # The true contact forces where the sim published them (a sensor profile with noisy,
+    # delayed force sensing), else the sensor's, which are then the truth.
+    fc_topic = ("/ground_truth/foot_contacts" if topics.get("/ground_truth/foot_contacts")
+                else "/foot_contacts")
     if topics.get(fc_topic):
         rows = _unique_by_stamp([(_stamp(o), o) for o in (
-            bag.deserialize(m) for m in raw.pop(fc_topic))])
+            bag.deserialize(m) for m in bag.messages([fc_topic]))])
         run.contacts_t = np.array([s for s, _ in rows]) * 1e-9
         run.contacts_fz = np.array([[f.z for f in o.force] for _, o in rows])
         run.contacts_flag = np.array([list(o.contact) for _, o in rows], dtype=bool)
     if topics.get("/force_distribution"):
         rows = _unique_by_stamp([(_stamp(o), o) for o in (
-            bag.deserialize(m) for m in raw.pop("/force_distribution"))])
+            bag.deserialize(m) for m in bag.messages(["/force_distribution"]))])
         run.fd = {"t": np.array([s for s, _ in rows]) * 1e-9,
                   "status": np.array([o.status for _, o in rows], dtype=int),
                   "solve_time": np.array([o.solve_time for _, o in rows]),
