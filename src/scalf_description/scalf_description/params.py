@@ -10,7 +10,8 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
-import yaml
+
+from scalf_description.config_loader import read_params_file
 
 LEG_NAMES: tuple[str, ...] = ("rf", "lf", "rh", "lh")  # paper §2.1: i = 0..3
 JOINT_NAMES_PER_LEG: tuple[str, ...] = ("hip_roll", "hip_pitch", "knee")
@@ -303,16 +304,7 @@ def load_robot_params(path: str | Path | None = None) -> RobotParams:
 
     Raises FileNotFoundError if the file is missing, ValueError (naming the file and key)
     if it is malformed."""
-    p = Path(path) if path is not None else default_robot_yaml()
-    if not p.is_file():
-        raise FileNotFoundError(f"robot parameter file not found: {p}")
-    try:
-        with p.open("r", encoding="utf-8") as f:
-            data = yaml.safe_load(f)
-    except yaml.YAMLError as e:
-        raise ValueError(f"{p}: not valid YAML: {e}") from e
-    if not isinstance(data, Mapping):
-        raise ValueError(f"{p}: expected a mapping '/**: ros__parameters: robot:'")
+    p, data = read_params_file(path, default_robot_yaml, "robot parameter file")
     try:
         robot = data["/**"]["ros__parameters"]["robot"]
     except (KeyError, TypeError):

@@ -15,6 +15,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from scalf_description.config_loader import config_from_mapping, params_section, read_params_file
 from scalf_description.params import JOINT_NAMES, RobotParams, joint_order, package_config
 from scalf_description.urdf import FrameTransform, robot_tree, urdf_xml
 
@@ -53,14 +54,7 @@ class StatePublisherConfig:
     def from_mapping(cls, m: Mapping[str, Any]) -> StatePublisherConfig:
         """From a flat mapping or a parameter file mapping (/**: ros__parameters:);
         unknown keys raise ValueError."""
-        if "/**" in m:
-            m = m["/**"]
-        if "ros__parameters" in m:
-            m = m["ros__parameters"]
-        unknown = sorted(set(m) - {f.name for f in fields(cls)})
-        if unknown:
-            raise ValueError(f"StatePublisherConfig: unknown parameters {unknown}")
-        return cls(**m)
+        return config_from_mapping(cls, params_section(m), to_float=False)
 
 
 def default_config_path() -> Path:
@@ -70,14 +64,7 @@ def default_config_path() -> Path:
 
 def load_state_publisher_config(path: str | Path | None = None) -> StatePublisherConfig:
     """Read a state_publisher.yaml (/**: ros__parameters:) into a StatePublisherConfig."""
-    import yaml
-
-    p = Path(path) if path is not None else default_config_path()
-    with p.open("r", encoding="utf-8") as fh:
-        data = yaml.safe_load(fh)
-    if not isinstance(data, Mapping):
-        raise ValueError(f"{p}: expected a mapping '/**: ros__parameters:'")
-    return StatePublisherConfig.from_mapping(data)
+    return StatePublisherConfig.from_mapping(read_params_file(path, default_config_path)[1])
 
 
 class BadInput(ValueError):

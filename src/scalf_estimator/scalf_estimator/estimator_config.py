@@ -5,9 +5,11 @@ in-process harness; units and meaning of every field: config/estimator.yaml.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, Sequence
+
+from scalf_description.config_loader import config_from_mapping, params_section, read_params_file
 
 
 @dataclass
@@ -70,11 +72,7 @@ class EstimatorConfig:
     @classmethod
     def from_dict(cls, values: Mapping[str, Any]) -> "EstimatorConfig":
         """Build from a mapping (e.g. ``ros__parameters``); unknown keys raise ValueError."""
-        known = {f.name for f in fields(cls)}
-        unknown = set(values) - known
-        if unknown:
-            raise ValueError(f"unknown estimator parameters: {sorted(unknown)}")
-        return cls(**dict(values))
+        return config_from_mapping(cls, values, to_float=False)
 
 
 def default_config_path() -> Path:
@@ -85,12 +83,6 @@ def default_config_path() -> Path:
 
 
 def load_estimator_config(path: str | Path | None = None) -> EstimatorConfig:
-    """Read an estimator ROS 2 params file (``/**: ros__parameters:``) into a config."""
-    import yaml
-
-    with open(path or default_config_path(), encoding="utf-8") as stream:
-        doc = yaml.safe_load(stream)
-    for node in doc.values():
-        if isinstance(node, dict) and "ros__parameters" in node:
-            return EstimatorConfig.from_dict(node["ros__parameters"])
-    raise ValueError(f"{path}: no ros__parameters section")
+    """Read an estimator ROS 2 params file (``<node>: ros__parameters:``) into a config."""
+    p, doc = read_params_file(path, default_config_path)
+    return EstimatorConfig.from_dict(params_section(doc, None, where=str(p), required=True))

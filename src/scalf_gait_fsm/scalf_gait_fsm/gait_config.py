@@ -11,6 +11,7 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, Mapping
 
+from scalf_description.config_loader import config_from_mapping, params_section, read_params_file
 from scalf_gait_fsm.fall_monitor import FallLimits
 from scalf_gait_fsm.gait_timing import Timing, flight_timing
 from scalf_gait_fsm.gait_types import Gait, _parse_request
@@ -82,35 +83,10 @@ class GaitFsmConfig:
         """From a flat mapping or a parameter file mapping (/**: ros__parameters:).
 
         Unknown keys raise ValueError (typos must not pass silently)."""
-        if "/**" in m:
-            m = m["/**"]
-        if "ros__parameters" in m:
-            m = m["ros__parameters"]
         from scalf_gait_fsm.terrain_ahead import TerrainAheadConfig  # same file, own keys
 
-        ignored = _IGNORED_KEYS | {f.name for f in fields(TerrainAheadConfig)}
-        m = {k: v for k, v in m.items() if k not in ignored}
-        names = {f.name: f for f in fields(cls)}
-        unknown = sorted(set(m) - set(names))
-        if unknown:
-            raise ValueError(f"GaitFsmConfig: unknown parameters {unknown}")
-        kw: dict[str, Any] = {}
-        for k, v in m.items():
-            default = getattr(cls, k)
-            if isinstance(default, bool):
-                if not isinstance(v, bool):
-                    raise ValueError(f"GaitFsmConfig: {k} must be a bool, got {v!r}")
-            elif isinstance(default, str):
-                if not isinstance(v, str):
-                    raise ValueError(f"GaitFsmConfig: {k} must be a string, got {v!r}")
-            else:
-                if isinstance(v, bool) or not isinstance(v, (int, float)):
-                    raise ValueError(f"GaitFsmConfig: {k} must be a number, got {v!r}")
-                v = float(v)
-            kw[k] = v
-        cfg = cls(**kw)
-        cfg.validate()
-        return cfg
+        return config_from_mapping(cls, params_section(m), ignore=_IGNORED_KEYS | {
+            f.name for f in fields(TerrainAheadConfig)})
 
     def validate(self) -> None:
         """Raise ValueError on inconsistent values (checks eq. 1 for both gaits)."""
@@ -195,14 +171,7 @@ def default_config_path() -> Path:
 
 def read_config_file(path: str | Path | None = None) -> Mapping[str, Any]:
     """The mapping of a gait_fsm.yaml (default: default_config_path())."""
-    import yaml
-
-    p = Path(path) if path is not None else default_config_path()
-    with p.open("r", encoding="utf-8") as fh:
-        data = yaml.safe_load(fh)
-    if not isinstance(data, Mapping):
-        raise ValueError(f"{p}: expected a mapping '/**: ros__parameters:'")
-    return data
+    return read_params_file(path, default_config_path)[1]
 
 
 def load_gait_fsm_config(path: str | Path | None = None) -> GaitFsmConfig:

@@ -28,7 +28,7 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-
+from scalf_description.config_loader import config_from_mapping, params_section
 
 # Kinds of invalid input, in the order they are checked (keys of TerrainAhead.counts).
 INVALID_KINDS: tuple[str, ...] = ("nan", "no_return", "below_min", "above_max",
@@ -54,24 +54,8 @@ class TerrainAheadConfig:
         own keys, ignores the gait FSM's, rejects the rest (typos must not pass)."""
         from scalf_gait_fsm.gait_config import GaitFsmConfig, _IGNORED_KEYS
 
-        if "/**" in m:
-            m = m["/**"]
-        if "ros__parameters" in m:
-            m = m["ros__parameters"]
-        own = {f.name for f in fields(cls)}
-        other = {f.name for f in fields(GaitFsmConfig)} | _IGNORED_KEYS
-        unknown = sorted(set(m) - own - other)
-        if unknown:
-            raise ValueError(f"TerrainAheadConfig: unknown parameters {unknown}")
-        kw: dict[str, float] = {}
-        for k in own & set(m):
-            v = m[k]
-            if isinstance(v, bool) or not isinstance(v, (int, float)):
-                raise ValueError(f"TerrainAheadConfig: {k} must be a number, got {v!r}")
-            kw[k] = float(v)
-        cfg = cls(**kw)
-        cfg.validate()
-        return cfg
+        return config_from_mapping(cls, params_section(m), ignore=_IGNORED_KEYS | {
+            f.name for f in fields(GaitFsmConfig)})
 
     def validate(self) -> None:
         """Raise ValueError on values that cannot describe a downward range sensor."""

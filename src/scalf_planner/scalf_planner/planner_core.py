@@ -12,6 +12,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from scalf_description.config_loader import config_from_mapping, params_section, read_params_file
 from scalf_description.params import package_config
 from scalf_gait_fsm.gait_timing import Timing, heights_from_velocities
 
@@ -178,28 +179,7 @@ class PlannerConfig:
         """From a flat mapping or a parameter file mapping (/**: ros__parameters:).
 
         Unknown keys raise ValueError."""
-        if "/**" in m:
-            m = m["/**"]
-        if "ros__parameters" in m:
-            m = m["ros__parameters"]
-        m = {k: v for k, v in m.items() if k not in _IGNORED_KEYS}
-        names = {f.name for f in fields(cls)}
-        unknown = sorted(set(m) - names)
-        if unknown:
-            raise ValueError(f"PlannerConfig: unknown parameters {unknown}")
-        kw: dict[str, Any] = {}
-        for k, v in m.items():
-            if isinstance(getattr(cls, k), str):
-                if not isinstance(v, str):
-                    raise ValueError(f"PlannerConfig: {k} must be a string, got {v!r}")
-            else:
-                if isinstance(v, bool) or not isinstance(v, (int, float)):
-                    raise ValueError(f"PlannerConfig: {k} must be a number, got {v!r}")
-                v = float(v)
-            kw[k] = v
-        cfg = cls(**kw)
-        cfg.validate()
-        return cfg
+        return config_from_mapping(cls, params_section(m), ignore=_IGNORED_KEYS)
 
     def validate(self) -> None:
         """Raise ValueError on out-of-range values."""
@@ -229,14 +209,7 @@ def default_config_path() -> Path:
 
 def load_planner_config(path: str | Path | None = None) -> PlannerConfig:
     """Read a planner.yaml (/**: ros__parameters:) into a validated PlannerConfig."""
-    import yaml
-
-    p = Path(path) if path is not None else default_config_path()
-    with p.open("r", encoding="utf-8") as fh:
-        data = yaml.safe_load(fh)
-    if not isinstance(data, Mapping):
-        raise ValueError(f"{p}: expected a mapping '/**: ros__parameters:'")
-    return PlannerConfig.from_mapping(data)
+    return PlannerConfig.from_mapping(read_params_file(path, default_config_path)[1])
 
 
 # --------------------------------------------------------------------------- output

@@ -123,18 +123,13 @@ def default_config_path() -> Path:
 
 def load_realistic_values(path: str | Path | None = None) -> dict[str, Any]:
     """The `realistic:` section of a sim params file (``/**: ros__parameters:``)."""
-    import yaml
+    from scalf_description.config_loader import params_section, read_params_file
 
-    where = path or default_config_path()
-    with open(where, encoding="utf-8") as stream:
-        doc = yaml.safe_load(stream)
-    for node in (doc or {}).values():
-        if isinstance(node, dict) and isinstance(node.get("ros__parameters"), dict):
-            section = node["ros__parameters"].get(SECTION)
-            if not isinstance(section, dict):
-                raise ValueError(f"{where}: no '{SECTION}' section under ros__parameters")
-            return dict(section)
-    raise ValueError(f"{where}: no ros__parameters section")
+    where, doc = read_params_file(path, default_config_path)
+    section = params_section(doc, None, where=str(where), required=True).get(SECTION)
+    if not isinstance(section, dict):
+        raise ValueError(f"{where}: no '{SECTION}' section under ros__parameters")
+    return dict(section)
 
 
 def load_profile(profile: "str | SimProfile" = "ideal",

@@ -24,8 +24,8 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
-import yaml
 
+from scalf_description.config_loader import config_from_mapping, params_section, read_params_file
 from scalf_description.kinematics import LegKinematics
 from scalf_description.params import RobotParams, package_config
 from scalf_vmc.interfaces import Attitude, LegTargets, TorsoState, TorsoTargets
@@ -119,49 +119,15 @@ class VmcGains:
 def vmc_gains_from_dict(d: Mapping[str, Any], where: str = "<dict>") -> VmcGains:
     """VmcGains from the `vmc:` mapping or a whole parameter file (`/**` or `/vmc`, then
     `ros__parameters`, then `vmc`). Unknown keys are errors (they are typos)."""
-    for key in ("/**", "/vmc", "vmc"):
-        if isinstance(d, Mapping) and key in d and isinstance(d[key], Mapping):
-            d = d[key]
-        if isinstance(d, Mapping) and "ros__parameters" in d:
-            d = d["ros__parameters"]
-    if not isinstance(d, Mapping):
-        raise ValueError(f"{where}: expected a mapping")
-    g = VmcGains()
-    sub = {"torso": g.torso, "qp": g.qp}
-    top = {f.name for f in fields(g)} - set(sub)
-    for key, val in d.items():
-        if key in sub:
-            if not isinstance(val, Mapping):
-                raise ValueError(f"{where}: 'vmc.{key}' must be a mapping")
-            obj = sub[key]
-            names = {f.name for f in fields(obj)}
-            for k2, v2 in val.items():
-                if k2 not in names:
-                    raise ValueError(f"{where}: unknown key 'vmc.{key}.{k2}'")
-                setattr(obj, k2, _coerce(getattr(obj, k2), v2, f"{where}: 'vmc.{key}.{k2}'"))
-        elif key in top:
-            setattr(g, key, _coerce(getattr(g, key), val, f"{where}: 'vmc.{key}'"))
-        else:
-            raise ValueError(f"{where}: unknown key 'vmc.{key}'")
+    d = params_section(d, ("/**", "/vmc"), where=where)
+    if isinstance(d.get("vmc"), Mapping):
+        d = d["vmc"]
+    g = config_from_mapping(VmcGains, d, label=where, prefix="vmc.", check=False)
     try:
         g.validate()
     except ValueError as e:
         raise ValueError(f"{where}: {e}") from None
     return g
-
-
-def _coerce(default: Any, value: Any, what: str) -> Any:
-    if isinstance(default, str):
-        if not isinstance(value, str):
-            raise ValueError(f"{what} must be a string, got {value!r}")
-        return value
-    if isinstance(default, tuple):
-        if not isinstance(value, (list, tuple)) or len(value) != len(default):
-            raise ValueError(f"{what} must be a list of {len(default)} numbers, got {value!r}")
-        return tuple(_coerce(0.0, v, what) for v in value)
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f"{what} must be a number, got {value!r}")
-    return int(value) if isinstance(default, int) else float(value)
 
 
 def default_vmc_yaml() -> Path:
@@ -171,11 +137,7 @@ def default_vmc_yaml() -> Path:
 
 def load_vmc_gains(path: str | Path | None = None) -> VmcGains:
     """Load VmcGains from a vmc.yaml parameter file (default: default_vmc_yaml())."""
-    p = Path(path) if path is not None else default_vmc_yaml()
-    if not p.is_file():
-        raise FileNotFoundError(f"VMC parameter file not found: {p}")
-    with p.open("r", encoding="utf-8") as f:
-        data = yaml.safe_load(f)
+    p, data = read_params_file(path, default_vmc_yaml, "VMC parameter file")
     return vmc_gains_from_dict(data, where=str(p))
 
 
