@@ -24,6 +24,7 @@ from graph_helpers import QOS, Operator, start_full_graph
 from harness import ROOT, Probe, proc_report, wait_for
 from ros_helpers import PdCommander
 from scalf_msgs.msg import GaitRequest, GaitState
+from scalf_tools.operator.processes import said
 
 NODE_NAMES = {"sim", "estimator", "vmc", "gait_fsm", "planner", "state_publisher"}
 
@@ -333,7 +334,7 @@ def test_bringup_ctrl_c_stops_every_child_and_finalizes_the_bag(tmp_path: Path,
         # Every topic checked in the bag below: the recorder finds topics by polling the
         # graph, and the planner (niced) may come last (a CI run stopped before the
         # recorder had /leg_targets).
-        wait_for(lambda: all(f"receiving {t}" in b.log("record") for t in BAG_TOPICS), 60.0,
+        wait_for(lambda: all(said(b.log("record"), f"receiving {t}") for t in BAG_TOPICS), 60.0,
                  f"the recorder to receive {BAG_TOPICS}")
         assert "realtime" in b.log("sim")
         took = _stop_and_check(b, procs, lambda: os.killpg(b.proc.pid, signal.SIGINT))

@@ -4,6 +4,7 @@ groups, their logs, stopping them, their CPU time (no rclpy)."""
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import time
@@ -57,6 +58,12 @@ class Child:
         """SIGINT, then SIGTERM, then SIGKILL; returns the signal that ended it ('' if it had
         already exited)."""
         return stop_together([self], grace)[0]
+
+
+def said(log: str, what: str) -> bool:
+    """True if a line of `log` has `what` followed by a space or the line's end: "matched
+    /tf" is not said by "matched /tf_static" (a plain substring test took it for it)."""
+    return re.search(rf"{re.escape(what)}(\s|$)", log, re.M) is not None
 
 
 def stop_together(children: list[Child], grace: float = 6.0) -> list[str]:

@@ -30,7 +30,7 @@ from typing import Any
 from scalf_tools.dds_env import localhost_dds_env
 from scalf_tools.graph import CONTROL_GRAPH, node
 from scalf_tools.operator.processes import (TAG, Processes, RunError, _died, group_cpu_s, ros_cmd,
-                                            say, wait_until)
+                                            said, say, wait_until)
 from scalf_tools.operator.ros_operator import Operator
 from scalf_tools.operator.scenario_report import finish
 from scalf_tools.scenario.model import Scenario
@@ -91,7 +91,7 @@ def run_graph(sc: Scenario, out: Path, domain_id: int, timeout: float,
                                            "/tf_static", "/torso_state")]
         need += [f"subscribed {t}" for t in ("/cmd_vel", "/gait_request", "/disturbance")]
         need += [f"matched {t}" for t in ("/tf", "/gait_state", "/leg_targets")]
-        wait_until(lambda: all(n in rec.text() for n in need), 120.0,
+        wait_until(lambda: all(said(rec.text(), n) for n in need), 120.0,
                    "the recorder to follow the sim, the state publisher and the controllers",
                    procs, op.spin)
         wait_until(lambda: (op.pub_gait.get_subscription_count() >= 2
