@@ -89,11 +89,6 @@ class EstimatorCore:
         return self._kf.x
 
     @property
-    def P(self) -> np.ndarray:
-        """Filter covariance (18, 18)."""
-        return self._kf.P
-
-    @property
     def quat(self) -> np.ndarray:
         """Orientation body -> world (w, x, y, z)."""
         return self._att.quat
@@ -139,16 +134,6 @@ class EstimatorCore:
     def slipping(self) -> np.ndarray:
         """(4,) bool: stance feet flagged slipping."""
         return self._slip.slipping
-
-    @property
-    def footholds(self) -> np.ndarray:
-        """Footholds (4, 3), world [m]."""
-        return self._terrain.footholds
-
-    @property
-    def foothold_valid(self) -> np.ndarray:
-        """(4,) bool: the foothold is set."""
-        return self._terrain.foothold_valid
 
     # ------------------------------------------------------------------ helpers
     def _leg_measurements(self, q12: np.ndarray, qd12: np.ndarray
