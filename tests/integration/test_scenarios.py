@@ -1,9 +1,10 @@
 """Paper scenarios through the runner (issue 9): the full graph with `ros2 run` in lockstep,
 `scripts/run_scenario.sh` exit status and report.json checks as the assertions.
 
-The scenario files are the real ones in scenarios/ (short enough to run whole: 11-23 s of
-sim time each; the rough-ground ones are not in the paper); the long ones (the 130 s "8",
-the slope) run via scripts/results.sh.
+The scenario files are the real ones in scenarios/. Over ROS here: the two of
+`paper_scenarios.OVER_ROS`; every one of `paper_scenarios.CHECKS` runs in the in-process
+harness in tests/unit/test_paper_scenarios_inprocess.py, and scripts/results.sh runs them all
+(and the long ones: the 130 s "8", the slope) over ROS for docs/results.md.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from pathlib import Path
 import pytest
 
 from harness import ROOT, next_domain_id
+from paper_scenarios import CHECKS, OVER_ROS
 from scalf_description.state_publisher_core import load_state_publisher_config
 from scalf_tools.evaluation.tf_check import check_bag
 
@@ -45,18 +47,10 @@ def _assert_passed(rc: int, report: dict, names: set[str]) -> dict:
     return checks
 
 
-@pytest.mark.parametrize("name, checks", [
-    ("pendulum_impact", {"min_impact_vy", "max_recovery_time", "gait_at", "no_fall"}),
-    ("transitions", {"gait_sequence", "min_flight_phases", "max_flight_phases:trot",
-                     "min_mean_vx", "no_fall"}),
-    ("top_speed_trot", {"min_mean_vx", "no_fall"}),
-    ("top_speed_flying_trot", {"min_mean_vx", "min_flight_phases", "no_fall"}),
-    ("rough_trot", {"min_mean_vx", "gait_at", "max_abs_roll_deg", "no_fall"}),
-    ("rough_flying_trot", {"min_mean_vx", "gait_at", "min_flight_phases", "no_fall"}),
-])
-def test_paper_scenario(name: str, checks: set[str], tmp_path: Path) -> None:
+@pytest.mark.parametrize("name", OVER_ROS)
+def test_paper_scenario(name: str, tmp_path: Path) -> None:
     rc, report, _ = _run(ROOT / "scenarios" / f"{name}.yaml", tmp_path / name)
-    got = _assert_passed(rc, report, checks)
+    got = _assert_passed(rc, report, CHECKS[name])
     assert (tmp_path / name / "bag" / "metadata.yaml").exists()
     assert report["metrics"]["falls"]["count"] == 0
     for c in got.values():
