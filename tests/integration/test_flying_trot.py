@@ -1,4 +1,5 @@
-"""Flying trot and trot <-> flying-trot transitions over ROS (issue 7), lockstep."""
+"""Flying trot and trot <-> flying-trot transitions over ROS (issue 7), lockstep. The ten
+manual round trips run in the in-process harness (tests/unit/test_gaits_inprocess.py)."""
 
 from __future__ import annotations
 
@@ -80,29 +81,6 @@ def test_flying_trot_3_2_m_s(graph, probe) -> None:
     assert mean_v >= 3.0
     assert min(per_cycle) >= 1
     assert abs(median_flight - t_sky) <= 0.25 * t_sky
-
-
-def test_ten_manual_round_trips(graph, probe) -> None:
-    """Trot -> flying trot -> trot on manual requests, 10 times, without a fall."""
-    op = Operator(probe)
-    probe.subscribe("/gait_state", GaitState, QOS, keep=10)
-    start_full_graph(graph)
-    _to_flying_trot(op)
-    switches = []
-    for i in range(10):
-        for want, req in ((GaitState.FLYING_TROT, GaitRequest.FLYING_TROT),
-                          (GaitState.TROT, GaitRequest.TROT)):
-            op.gait(req)
-            wait_for(lambda: probe.last("/gait_state").gait == want, 120.0,
-                     f"round trip {i}: gait {want}")
-            switches.append((round(op.clock(), 2), want))
-            t = op.clock()
-            op.wait_until(t + 1.0)  # hold the gait for a moment
-    w = op.window(0.0, op.clock())
-    print(f"10 round trips: {len(switches)} switches, lowest torso {w['pos'][:, 2].min():.3f} "
-          f"m, max |roll| {np.degrees(np.abs(w['rpy'][:, 0]).max()):.1f} deg")
-    assert w["pos"][:, 2].min() > 0.45
-    assert len(switches) == 20
 
 
 def test_auto_mode_speed_ramp_up_and_down(graph, probe) -> None:

@@ -1,4 +1,7 @@
-"""Trot over ROS: all five nodes started with `ros2 run`, lockstep, flat ground (issue 6)."""
+"""Trot over ROS: all five nodes started with `ros2 run`, lockstep, flat ground (issue 6).
+
+Trot in place and the lateral, yaw and reverse tracking run in the in-process harness
+(tests/unit/test_gaits_inprocess.py), tied to this graph by the identity test below."""
 
 from __future__ import annotations
 
@@ -14,25 +17,6 @@ from scalf_msgs.msg import FootContacts, GaitRequest, GaitState, TorsoState
 
 def _no_fall(w) -> None:
     assert w["pos"][:, 2].min() > 0.45, "the torso fell below 0.45 m"
-
-
-def test_trot_in_place_20s(graph, probe) -> None:
-    """1.5 Hz trot in place for 20 s: height within +-3 cm, roll/pitch within +-3 deg."""
-    op = Operator(probe)
-    probe.subscribe("/gait_state", GaitState, QOS, keep=10)
-    start_full_graph(graph)
-    op.wait_until(0.5, 60.0)
-    op.gait(GaitRequest.TROT)
-    op.wait_until(21.5)
-    assert probe.last("/gait_state").gait == GaitState.TROT
-    w = op.window(1.5, 21.5)
-    dz = np.abs(w["pos"][:, 2] - 0.81).max()
-    rp = np.degrees(np.abs(w["rpy"][:, :2])).max()
-    print(f"trot in place 20 s: max |z - 0.81| {100 * dz:.2f} cm, max |roll|,|pitch| "
-          f"{rp:.2f} deg, xy drift {np.linalg.norm(w['pos'][-1, :2] - w['pos'][0, :2]):.3f} m")
-    _no_fall(w)
-    assert dz <= 0.03
-    assert rp <= 3.0
 
 
 def test_trot_speed_steps(graph, probe) -> None:
@@ -62,36 +46,6 @@ def test_trot_speed_steps(graph, probe) -> None:
     for cmd, mean in results:
         assert abs(mean - cmd) <= 0.10 * cmd, (cmd, mean)
     assert rms_v <= 0.10 and max_dz <= 0.02
-
-
-def test_trot_lateral_yaw_and_reverse(graph, probe) -> None:
-    """Lateral 0.3 m/s and yaw 0.3 rad/s within 15 %; reverse -0.5 m/s within 10 %."""
-    op = Operator(probe)
-    start_full_graph(graph)
-    op.wait_until(0.5, 60.0)
-    op.gait(GaitRequest.TROT)
-    out = {}
-    t = 1.0
-    for name, cmd in (("lateral", (0.0, 0.3, 0.0)), ("yaw", (0.0, 0.0, 0.3)),
-                      ("reverse", (-0.5, 0.0, 0.0))):
-        op.wait_until(t)
-        op.cmd(*cmd)
-        op.wait_until(t + 8.0)
-        w = op.window(t + 3.0, t + 8.0)
-        _no_fall(w)
-        yaw = w["rpy"][:, 2]
-        r = np.array([[[np.cos(a), np.sin(a)], [-np.sin(a), np.cos(a)]] for a in yaw])
-        v_heading = np.einsum("nij,nj->ni", r, w["vel"][:, :2])  # velocity in the yaw frame
-        out[name] = (float(v_heading[:, 0].mean()), float(v_heading[:, 1].mean()),
-                     float(w["wz"].mean()))
-        t += 8.0
-        op.cmd(0.0)
-        t += 2.0
-    print("trot lateral/yaw/reverse (mean vx, vy in the heading frame, wz): "
-          + ", ".join(f"{k} {v[0]:.3f} {v[1]:.3f} {v[2]:.3f}" for k, v in out.items()))
-    assert abs(out["lateral"][1] - 0.3) <= 0.15 * 0.3
-    assert abs(out["yaw"][2] - 0.3) <= 0.15 * 0.3
-    assert abs(out["reverse"][0] + 0.5) <= 0.10 * 0.5
 
 
 def test_early_touchdown_on_a_block(graph, probe) -> None:

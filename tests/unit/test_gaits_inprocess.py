@@ -1,0 +1,126 @@
+"""Gait behaviour of the controller in the in-process harness (the cores the nodes run, with
+the nodes' parameters, composed without DDS): trot in place, lateral, yaw and reverse
+tracking, and ten manual trot <-> flying-trot round trips. Their assertions are those they
+had over ROS (issue 6 and 7); the ROS-vs-in-process identity tests
+(tests/integration/test_trot.py, test_vmc_stand.py) tie the harness to the graph bit for bit,
+and tests/integration/ keeps the trot speed steps, the 3.2 m/s flying trot, AUTO and the
+paper's transitions over ROS."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from scalf_gait_fsm.gait_types import Gait
+from scalf_tools.scenario.inprocess_run import build_harness
+from scalf_tools.scenario.inprocess_setup import build_setup
+from scalf_tools.scenario.parse import parse_scenario
+
+
+class Run:
+    """The harness of a flat-ground scenario with the nodes' parameters, ticked by the test
+    (the role of the graph tests' Operator); every tick's log is kept."""
+
+    def __init__(self) -> None:
+        sc = parse_scenario({"name": "gaits", "world": "flat", "duration": 60.0}, "test")
+        self.h = build_harness(build_setup(sc))
+        self.logs: list[Any] = []
+
+    def clock(self) -> float:
+        return self.logs[-1].t if self.logs else 0.0
+
+    def until(self, t: float) -> None:
+        """Tick until sim time t (the tick at t included)."""
+        while not self.logs or self.logs[-1].t < t - 1e-9:
+            self.logs.append(self.h.tick())
+
+    def until_gait(self, gait: Gait, timeout: float) -> None:
+        t_end = self.clock() + timeout
+        while self.logs[-1].extra["gait"] is None or self.logs[-1].extra["gait"].gait != gait:
+            assert self.clock() < t_end, f"gait {gait.name} not reached within {timeout} s"
+            self.logs.append(self.h.tick())
+
+    def window(self, t0: float, t1: float) -> dict[str, np.ndarray]:
+        """Ground truth between t0 and t1: pos, vel (world), rpy, wz (world)."""
+        ws = [g for g in self.logs if t0 - 1e-9 <= g.t <= t1 + 1e-9]
+        rot = Rotation.from_quat([np.r_[g.gt_quat[1:], g.gt_quat[0]] for g in ws])
+        return {"pos": np.array([g.gt_position for g in ws]),
+                "vel": np.array([g.gt_vel_world for g in ws]), "rpy": rot.as_euler("xyz"),
+                "wz": rot.apply(np.array([g.gt_ang_vel_body for g in ws]))[:, 2]}
+
+
+def _no_fall(w: dict[str, np.ndarray]) -> None:
+    assert w["pos"][:, 2].min() > 0.45, "the torso fell below 0.45 m"
+
+
+def test_trot_in_place_20s() -> None:
+    """1.5 Hz trot in place for 20 s: height within +-3 cm, roll/pitch within +-3 deg."""
+    r = Run()
+    r.until(0.5)
+    r.h.request = "trot"
+    r.until(21.5)
+    assert r.logs[-1].extra["gait"].gait == Gait.TROT
+    w = r.window(1.5, 21.5)
+    dz = np.abs(w["pos"][:, 2] - 0.81).max()
+    rp = np.degrees(np.abs(w["rpy"][:, :2])).max()
+    print(f"trot in place 20 s: max |z - 0.81| {100 * dz:.2f} cm, max |roll|,|pitch| "
+          f"{rp:.2f} deg, xy drift {np.linalg.norm(w['pos'][-1, :2] - w['pos'][0, :2]):.3f} m")
+    _no_fall(w)
+    assert len(w["pos"]) >= 20 * 500
+    assert dz <= 0.03
+    assert rp <= 3.0
+
+
+def test_trot_lateral_yaw_and_reverse() -> None:
+    """Lateral 0.3 m/s and yaw 0.3 rad/s within 15 %; reverse -0.5 m/s within 10 %."""
+    r = Run()
+    r.until(0.5)
+    r.h.request = "trot"
+    out = {}
+    t = 1.0
+    for name, cmd in (("lateral", (0.0, 0.3, 0.0)), ("yaw", (0.0, 0.0, 0.3)),
+                      ("reverse", (-0.5, 0.0, 0.0))):
+        r.until(t)
+        r.h.cmd_vel = cmd
+        r.until(t + 8.0)
+        w = r.window(t + 3.0, t + 8.0)
+        _no_fall(w)
+        yaw = w["rpy"][:, 2]
+        rot = np.array([[[np.cos(a), np.sin(a)], [-np.sin(a), np.cos(a)]] for a in yaw])
+        v_heading = np.einsum("nij,nj->ni", rot, w["vel"][:, :2])  # in the yaw frame
+        out[name] = (float(v_heading[:, 0].mean()), float(v_heading[:, 1].mean()),
+                     float(w["wz"].mean()))
+        t += 8.0
+        r.h.cmd_vel = (0.0, 0.0, 0.0)
+        t += 2.0
+    print("trot lateral/yaw/reverse (mean vx, vy in the heading frame, wz): "
+          + ", ".join(f"{k} {v[0]:.3f} {v[1]:.3f} {v[2]:.3f}" for k, v in out.items()))
+    assert abs(out["lateral"][1] - 0.3) <= 0.15 * 0.3
+    assert abs(out["yaw"][2] - 0.3) <= 0.15 * 0.3
+    assert abs(out["reverse"][0] + 0.5) <= 0.10 * 0.5
+
+
+def test_ten_manual_round_trips() -> None:
+    """Trot -> flying trot -> trot on manual requests, 10 times, without a fall."""
+    r = Run()
+    r.until(0.5)
+    r.h.request = "trot"
+    r.h.cmd_vel = (1.0, 0.0, 0.0)
+    r.until(4.0)
+    switches = []
+    for i in range(10):
+        for want, req in ((Gait.FLYING_TROT, "flying_trot"), (Gait.TROT, "trot")):
+            r.h.request = req
+            r.until_gait(want, 120.0)
+            switches.append((round(r.clock(), 2), want))
+            r.until(r.clock() + 1.0)  # hold the gait for a moment
+    w = r.window(0.0, r.clock())
+    print(f"10 round trips: {len(switches)} switches, lowest torso {w['pos'][:, 2].min():.3f} "
+          f"m, max |roll| {np.degrees(np.abs(w['rpy'][:, 0]).max()):.1f} deg")
+    assert w["pos"][:, 2].min() > 0.45
+    assert len(switches) == 20
+    flying = sum(1 for g in r.logs if g.extra["gait"] is not None
+                 and g.extra["gait"].gait == Gait.FLYING_TROT)
+    assert flying >= 10 * 500, "the stimulus: at least 1 s of flying trot per round trip"
