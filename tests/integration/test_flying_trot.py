@@ -1,10 +1,10 @@
 """Flying trot and trot <-> flying-trot transitions over ROS (issue 7), lockstep. The ten
-manual round trips run in the in-process harness (tests/unit/test_gaits_inprocess.py)."""
+manual round trips and AUTO's fall-back after a push run in the in-process harness
+(tests/unit/test_gaits_inprocess.py)."""
 
 from __future__ import annotations
 
 import numpy as np
-from geometry_msgs.msg import WrenchStamped
 
 from nav_msgs.msg import Odometry
 
@@ -108,32 +108,3 @@ def test_auto_mode_speed_ramp_up_and_down(graph, probe) -> None:
     assert downs and "auto_down_speed" in downs[-1][3]
     assert ups[0][0] < downs[-1][0]
     assert op.window(0.0, op.clock())["pos"][:, 2].min() > 0.45
-
-
-def test_auto_mode_push_falls_back_to_trot(graph, probe) -> None:
-    """A lateral push in AUTO flying trot makes the FSM fall back to trot, citing attitude."""
-    op = Operator(probe)
-    probe.subscribe("/gait_state", GaitState, QOS, keep=40000)
-    start_full_graph(graph)
-    op.wait_until(0.5, 60.0)
-    op.gait(GaitRequest.AUTO)
-    op.cmd(1.0)
-    op.wait_until(4.0)
-    op.cmd(2.5)
-    wait_for(lambda: probe.last("/gait_state").gait == GaitState.FLYING_TROT, 120.0,
-             "auto flying trot")
-    t = op.clock() + 3.0
-    push = probe.node.create_publisher(WrenchStamped, "/disturbance", QOS)
-    w = WrenchStamped()
-    w.header.stamp.sec, w.header.stamp.nanosec = int(t), int(round((t % 1.0) * 1e9))
-    w.wrench.force.y = 1500.0  # 0.2 s: 300 N s, about 1 m/s sideways (4 kN tipped it over)
-    push.publish(w)
-    op.wait_until(t + 4.0)
-    gs = [g for g in _gait_states(probe) if ns_of(g) * 1e-9 >= t]
-    downs = [g for a, g in zip(gs, gs[1:])
-             if a.gait == GaitState.FLYING_TROT and g.gait == GaitState.TROT]
-    print(f"push in auto flying trot: {[d.transition_reason for d in downs]}")
-    assert downs, "no fall-back to trot"
-    reason = downs[0].transition_reason
-    assert "safety" in reason and ("theta_lim" in reason or "attitude" in reason)
-    assert op.window(t, t + 4.0)["pos"][:, 2].min() > 0.45

@@ -1,6 +1,7 @@
 """Trot over ROS: all five nodes started with `ros2 run`, lockstep, flat ground (issue 6).
 
-Trot in place and the lateral, yaw and reverse tracking run in the in-process harness
+Trot in place, the lateral, yaw and reverse tracking and the early touch-down on a block
+run in the in-process harness
 (tests/unit/test_gaits_inprocess.py), tied to this graph by the identity test below."""
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from nav_msgs.msg import Odometry
 from graph_helpers import (
     QOS, Operator, estimator_errors, ns_of, start_full_graph, start_graph)
 from harness import wait_for
-from scalf_msgs.msg import FootContacts, GaitRequest, GaitState, TorsoState
+from scalf_msgs.msg import GaitRequest, GaitState, TorsoState
 
 
 def _no_fall(w) -> None:
@@ -46,27 +47,6 @@ def test_trot_speed_steps(graph, probe) -> None:
     for cmd, mean in results:
         assert abs(mean - cmd) <= 0.10 * cmd, (cmd, mean)
     assert rms_v <= 0.10 and max_dz <= 0.02
-
-
-def test_early_touchdown_on_a_block(graph, probe) -> None:
-    """A foot meeting a raised block during swing switches that leg to stance early."""
-    op = Operator(probe)
-    probe.subscribe("/gait_state", GaitState, QOS)
-    probe.subscribe("/foot_contacts", FootContacts, QOS)
-    start_full_graph(graph, {"world": "block"})
-    op.wait_until(0.5, 60.0)
-    op.gait(GaitRequest.TROT)
-    op.cmd(0.3)
-    op.wait_until(6.0)
-    states = sorted(probe.snapshot("/gait_state"), key=ns_of)
-    early = []
-    for prev, cur in zip(states, states[1:]):
-        for leg in range(4):
-            if not prev.stance[leg] and cur.stance[leg] and prev.leg_phase[leg] < 0.95:
-                early.append((ns_of(cur) * 1e-9, leg, prev.leg_phase[leg]))
-    print(f"early touch-downs (t, leg, swing phase at contact): {early}")
-    assert any(leg == 0 for _, leg, _ in early), "RF never touched down early on the block"
-    _no_fall(op.window(0.5, 6.0))
 
 
 def test_in_process_harness_matches_ros_in_trot(graph, probe) -> None:

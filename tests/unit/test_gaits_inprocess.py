@@ -1,10 +1,11 @@
 """Gait behaviour of the controller in the in-process harness (the cores the nodes run, with
 the nodes' parameters, composed without DDS): trot in place, lateral, yaw and reverse
-tracking, and ten manual trot <-> flying-trot round trips. Their assertions are those they
-had over ROS (issue 6 and 7); the ROS-vs-in-process identity tests
+tracking, ten manual trot <-> flying-trot round trips, AUTO's fall-back to trot after a
+push, and an early touch-down on a block. Their assertions are those they
+had over ROS (issues 6 and 7); the ROS-vs-in-process identity tests
 (tests/integration/test_trot.py, test_vmc_stand.py) tie the harness to the graph bit for bit,
-and tests/integration/ keeps the trot speed steps, the 3.2 m/s flying trot, AUTO and the
-paper's transitions over ROS."""
+and tests/integration/ keeps the trot speed steps, the 3.2 m/s flying trot, AUTO under a
+speed ramp and before a ramp and the paper's transitions over ROS."""
 
 from __future__ import annotations
 
@@ -23,8 +24,8 @@ class Run:
     """The harness of a flat-ground scenario with the nodes' parameters, ticked by the test
     (the role of the graph tests' Operator); every tick's log is kept."""
 
-    def __init__(self) -> None:
-        sc = parse_scenario({"name": "gaits", "world": "flat", "duration": 60.0}, "test")
+    def __init__(self, world: str = "flat") -> None:
+        sc = parse_scenario({"name": "gaits", "world": world, "duration": 60.0}, "test")
         self.h = build_harness(build_setup(sc))
         self.logs: list[Any] = []
 
@@ -41,6 +42,11 @@ class Run:
         while self.logs[-1].extra["gait"] is None or self.logs[-1].extra["gait"].gait != gait:
             assert self.clock() < t_end, f"gait {gait.name} not reached within {timeout} s"
             self.logs.append(self.h.tick())
+
+    def gaits(self, t0: float = 0.0) -> list[Any]:
+        """The FSM's GaitState of every tick from t0 on (once the FSM steps)."""
+        return [g.extra["gait"] for g in self.logs if g.t >= t0 - 1e-9
+                and g.extra["gait"] is not None]
 
     def window(self, t0: float, t1: float) -> dict[str, np.ndarray]:
         """Ground truth between t0 and t1: pos, vel (world), rpy, wz (world)."""
@@ -124,3 +130,46 @@ def test_ten_manual_round_trips() -> None:
     flying = sum(1 for g in r.logs if g.extra["gait"] is not None
                  and g.extra["gait"].gait == Gait.FLYING_TROT)
     assert flying >= 10 * 500, "the stimulus: at least 1 s of flying trot per round trip"
+
+
+def test_auto_mode_push_falls_back_to_trot() -> None:
+    """A lateral push in AUTO flying trot makes the FSM fall back to trot, citing attitude."""
+    r = Run()
+    r.until(0.5)
+    r.h.request = "auto"
+    r.h.cmd_vel = (1.0, 0.0, 0.0)
+    r.until(4.0)
+    r.h.cmd_vel = (2.5, 0.0, 0.0)
+    r.until_gait(Gait.FLYING_TROT, 120.0)
+    t = r.clock() + 3.0
+    # 0.2 s (the sim's disturbance_duration): 300 N s, about 1 m/s sideways
+    r.h.push(t, np.array([0.0, 1500.0, 0.0]), 0.2)
+    r.until(t + 4.0)
+    gs = r.gaits(t)
+    downs = [g for a, g in zip(gs, gs[1:])
+             if a.gait == Gait.FLYING_TROT and g.gait == Gait.TROT]
+    print(f"push in auto flying trot: {[d.transition_reason for d in downs]}")
+    w = r.window(t, t + 4.0)
+    assert np.abs(w["vel"][:, 1]).max() > 0.5, "the stimulus: the push moved the torso sideways"
+    assert downs, "no fall-back to trot"
+    reason = downs[0].transition_reason
+    assert "safety" in reason and ("theta_lim" in reason or "attitude" in reason)
+    assert w["pos"][:, 2].min() > 0.45
+
+
+def test_early_touchdown_on_a_block() -> None:
+    """A foot meeting a raised block during swing switches that leg to stance early."""
+    r = Run("block")
+    r.until(0.5)
+    r.h.request = "trot"
+    r.h.cmd_vel = (0.3, 0.0, 0.0)
+    r.until(6.0)
+    states = r.gaits()
+    early = []
+    for prev, cur in zip(states, states[1:]):
+        for leg in range(4):
+            if not prev.stance[leg] and cur.stance[leg] and prev.leg_phase[leg] < 0.95:
+                early.append((round(cur.t, 3), leg, prev.leg_phase[leg]))
+    print(f"early touch-downs (t, leg, swing phase at contact): {early}")
+    assert any(leg == 0 for _, leg, _ in early), "RF never touched down early on the block"
+    _no_fall(r.window(0.5, 6.0))
