@@ -21,9 +21,9 @@ from scalf_gait_fsm.gait_types import (
     G1,
     G2,
     Gait,
-    GaitRequest,
     GaitState,
     OdomState,
+    RequestedGait,
     quat_to_rpy,
     rpy_to_quat,
 )
@@ -111,7 +111,7 @@ class Runner:
         self.st: GaitState | None = None
         self.log: list[GaitState] = []
 
-    def run(self, seconds: float, request: GaitRequest | int | str | None,
+    def run(self, seconds: float, request: RequestedGait | int | str | None,
             cmd: tuple[float, ...] | None,
             odom: Callable[[Runner], OdomState | None] = lambda r: steady_odom(r.st),
             contacts: Callable[[Runner], tuple[bool, ...]] | None = None,
@@ -138,9 +138,9 @@ def pair_stance(st: GaitState, pair: tuple[int, int]) -> bool:
 
 def test_stand_to_trot_lifts_one_pair_at_a_boundary() -> None:
     r = Runner()
-    st = r.run(0.1, GaitRequest.STAND, (0.0, 0.0, 0.0))
+    st = r.run(0.1, RequestedGait.STAND, (0.0, 0.0, 0.0))
     assert st.gait == Gait.STAND and all(st.stance) and st.clock_rate == 0.0
-    st = r.run(DT, GaitRequest.TROT, (0.0, 0.0, 0.0))
+    st = r.run(DT, RequestedGait.TROT, (0.0, 0.0, 0.0))
     assert st.gait == Gait.TROT
     assert not pair_stance(st, G1) and pair_stance(st, G2)
     assert st.leg_phase[1] < 0.01 and st.leg_phase[0] < 0.01
@@ -151,7 +151,7 @@ def test_trot_pairs_alternate_at_half_period_and_never_both_swing() -> None:
     cfg = GaitFsmConfig()
     f = cfg.trot_step_frequency
     r = Runner(cfg)
-    r.run(4.0, GaitRequest.TROT, (0.5, 0.0, 0.0))
+    r.run(4.0, RequestedGait.TROT, (0.5, 0.0, 0.0))
     trot = [s for s in r.log if s.gait == Gait.TROT]
     switches = [s.t for a, s in zip(trot, trot[1:]) if pair_stance(a, G1) != pair_stance(s, G1)]
     assert len(switches) >= 11
@@ -167,8 +167,8 @@ def test_trot_pairs_alternate_at_half_period_and_never_both_swing() -> None:
 def test_flying_trot_has_flight_phases_of_t_sky() -> None:
     cfg = GaitFsmConfig()
     r = Runner(cfg)
-    r.run(2.5, GaitRequest.TROT, (1.0, 0.0, 0.0))
-    r.run(2.5, GaitRequest.FLYING_TROT, (2.0, 0.0, 0.0))
+    r.run(2.5, RequestedGait.TROT, (1.0, 0.0, 0.0))
+    r.run(2.5, RequestedGait.FLYING_TROT, (2.0, 0.0, 0.0))
     ft = [s for s in r.log if s.gait == Gait.FLYING_TROT and not s.transition_in_progress]
     assert ft, "never reached flying trot"
     t_sky = cfg.timing(Gait.FLYING_TROT).t_sky
@@ -189,7 +189,7 @@ def test_flying_trot_has_flight_phases_of_t_sky() -> None:
 
 def _trotting(cfg: GaitFsmConfig | None = None) -> Runner:
     r = Runner(cfg)
-    r.run(1.0, GaitRequest.TROT, (0.3, 0.0, 0.0))
+    r.run(1.0, RequestedGait.TROT, (0.3, 0.0, 0.0))
     return r
 
 
@@ -198,35 +198,35 @@ def test_early_touchdown_switches_that_leg_to_stance() -> None:
     r = _trotting(cfg)
     leg = next(i for i in range(4) if not r.st.stance[i] and r.st.leg_phase[i] < 0.2)
     # contact early in swing (foot still leaving the ground) is ignored ...
-    r.run(0.03, GaitRequest.TROT, None,
+    r.run(0.03, RequestedGait.TROT, None,
           contacts=lambda rr: tuple(s or i == leg for i, s in enumerate(rr.st.stance)))
     assert not r.st.stance[leg]
-    r.run(1.0, GaitRequest.TROT, None, until=lambda s: s.leg_phase[leg] >= 0.7)
+    r.run(1.0, RequestedGait.TROT, None, until=lambda s: s.leg_phase[leg] >= 0.7)
     partner = next(j for pair in (G1, G2) for j in pair if leg in pair and j != leg)
     assert not r.st.stance[leg] and not r.st.stance[partner]
     # ... but a contact in the late swing is a touch-down, before the timer
-    st = r.run(DT, GaitRequest.TROT, None,
+    st = r.run(DT, RequestedGait.TROT, None,
                contacts=lambda rr: tuple(s or i == leg for i, s in enumerate(rr.st.stance)))
     assert st.stance[leg] and not st.stance[partner]
     assert any("early touch-down" in e for e in st.events)
     g0 = st.gain_ramp[leg]
-    st = r.run(DT, GaitRequest.TROT, None)
+    st = r.run(DT, RequestedGait.TROT, None)
     assert st.gain_ramp[leg] == pytest.approx(g0 + DT / cfg.gain_ramp_time_touchdown)
 
 
 def test_early_liftoff_advances_to_swing_after_debounce() -> None:
     cfg = GaitFsmConfig()
     r = _trotting(cfg)
-    r.run(1.0, GaitRequest.TROT, None,
+    r.run(1.0, RequestedGait.TROT, None,
           until=lambda s: s.stance[0] and 0.1 < s.leg_phase[0] < 0.15)
     leg, partner = 0, 3
 
     def lose(rr: Runner) -> tuple[bool, ...]:
         return tuple(s and i != leg for i, s in enumerate(rr.st.stance))
     n_short = int(cfg.early_liftoff_debounce / DT) - 2
-    st = r.run(n_short * DT, GaitRequest.TROT, None, contacts=lose)
+    st = r.run(n_short * DT, RequestedGait.TROT, None, contacts=lose)
     assert st.stance[leg], "switched before the debounce"
-    st = r.run(4 * DT, GaitRequest.TROT, None, contacts=lose)
+    st = r.run(4 * DT, RequestedGait.TROT, None, contacts=lose)
     assert not st.stance[leg] and st.stance[partner]
     assert any("early lift-off" in e for s in r.log[-4:] for e in s.events)
 
@@ -236,14 +236,14 @@ def test_late_touchdown_waits_and_the_stance_pair_holds_in_trot() -> None:
     the stance pair does not lift meanwhile, so both pairs are never in swing."""
     wait = 0.05
     r = _trotting(GaitFsmConfig(late_touchdown_wait=wait))
-    r.run(1.0, GaitRequest.TROT, None,
+    r.run(1.0, RequestedGait.TROT, None,
           until=lambda s: not s.stance[1] and 0.3 < s.leg_phase[1] < 0.6)
     n0 = len(r.log)
 
     def no_lf(rr: Runner) -> tuple[bool, ...]:  # feet land at the end of swing; LF: a hole
         st = rr.st
         return tuple((s or st.leg_phase[i] >= 1.0) and i != 1 for i, s in enumerate(st.stance))
-    r.run(0.6, GaitRequest.TROT, None, contacts=no_lf)
+    r.run(0.6, RequestedGait.TROT, None, contacts=no_lf)
     log = r.log[n0:]
     for s in log:
         assert pair_stance(s, G2) or (s.stance[1] and s.stance[2]), f"both swing at {s.t}"
@@ -262,10 +262,10 @@ def test_late_touchdown_waits_and_the_stance_pair_holds_in_trot() -> None:
 def test_gain_ramp_is_linear_over_the_ramp_time() -> None:
     T_lo, T_td = 0.04, 0.08
     r = _trotting(GaitFsmConfig(gain_ramp_time_liftoff=T_lo, gain_ramp_time_touchdown=T_td))
-    r.run(1.0, GaitRequest.TROT, None, until=lambda s: s.stance[1] and s.leg_phase[1] > 0.5)
+    r.run(1.0, RequestedGait.TROT, None, until=lambda s: s.stance[1] and s.leg_phase[1] > 0.5)
     assert r.st.gain_ramp[1] == 1.0
     n0 = len(r.log)
-    r.run(0.8, GaitRequest.TROT, None)
+    r.run(0.8, RequestedGait.TROT, None)
     log = r.log[n0:]
     k0 = next(k for k, s in enumerate(log) if not s.stance[1])
     k1 = next(k for k, s in enumerate(log) if k > k0 and s.stance[1])
@@ -285,10 +285,10 @@ def test_cmd_vel_clamped_and_rate_limited() -> None:
     cfg = GaitFsmConfig()
     r = _trotting(cfg)
     prev = r.st.cmd_vel
-    r.run(DT, GaitRequest.TROT, (10.0, -10.0, 10.0))
+    r.run(DT, RequestedGait.TROT, (10.0, -10.0, 10.0))
     d = [abs(a - b) for a, b in zip(r.st.cmd_vel, prev)]
     assert d == pytest.approx([cfg.accel_vx * DT, cfg.accel_vy * DT, cfg.accel_wz * DT])
-    st = r.run(4.0, GaitRequest.TROT, (10.0, -10.0, 10.0))
+    st = r.run(4.0, RequestedGait.TROT, (10.0, -10.0, 10.0))
     assert st.cmd_vel == pytest.approx((cfg.trot_vx_max, -cfg.trot_vy_max, cfg.trot_wz_max))
     steps = [abs(b.cmd_vel[0] - a.cmd_vel[0]) for a, b in zip(r.log, r.log[1:])]
     assert max(steps) <= cfg.accel_vx * DT + 1e-12
@@ -296,34 +296,34 @@ def test_cmd_vel_clamped_and_rate_limited() -> None:
 
 def test_cmd_vel_in_stand_is_zero() -> None:
     r = Runner()
-    st = r.run(0.5, GaitRequest.STAND, (1.0, 0.2, 0.3))
+    st = r.run(0.5, RequestedGait.STAND, (1.0, 0.2, 0.3))
     assert st.cmd_vel == (0.0, 0.0, 0.0)
 
 
 def test_nan_and_inf_rejected_keep_last_valid_warn_once_per_kind() -> None:
     r = _trotting()
-    r.run(2.0, GaitRequest.TROT, (0.4, 0.1, 0.0))
+    r.run(2.0, RequestedGait.TROT, (0.4, 0.1, 0.0))
     before = r.st.cmd_vel
-    st = r.run(DT, GaitRequest.TROT, (float("nan"), 0.0, 0.0))
+    st = r.run(DT, RequestedGait.TROT, (float("nan"), 0.0, 0.0))
     assert len(st.warnings) == 1 and "NaN" in st.warnings[0]
-    st = r.run(0.5, GaitRequest.TROT, (0.0, float("nan"), 0.0))
+    st = r.run(0.5, RequestedGait.TROT, (0.0, float("nan"), 0.0))
     assert all(not s.warnings for s in r.log[-int(0.5 / DT):])
     assert st.cmd_vel == pytest.approx(before)  # the last valid command is kept
-    st = r.run(DT, GaitRequest.TROT, (float("inf"), 0.0, 0.0))
+    st = r.run(DT, RequestedGait.TROT, (float("inf"), 0.0, 0.0))
     assert len(st.warnings) == 1 and "inf" in st.warnings[0]
-    st = r.run(DT, GaitRequest.TROT, (0.0, 0.0, float("-inf")))
+    st = r.run(DT, RequestedGait.TROT, (0.0, 0.0, float("-inf")))
     assert not st.warnings and st.cmd_vel == pytest.approx(before)
 
 
 def test_bad_request_and_contacts_warn_once_and_keep_the_last() -> None:
     r = _trotting()
     st = r.run(DT, "gallop", None)
-    assert st.gait == Gait.TROT and st.requested == GaitRequest.TROT
+    assert st.gait == Gait.TROT and st.requested == RequestedGait.TROT
     assert len(st.warnings) == 1 and "gallop" in st.warnings[0]
     st = r.run(DT, 7, None)
-    assert not st.warnings and st.requested == GaitRequest.TROT
+    assert not st.warnings and st.requested == RequestedGait.TROT
     st = r.run(DT, "flying_trot", None, contacts=lambda rr: (True, False))
-    assert st.requested == GaitRequest.FLYING_TROT
+    assert st.requested == RequestedGait.FLYING_TROT
     assert len(st.warnings) == 1 and "4 entries" in st.warnings[0]
 
 
@@ -333,10 +333,10 @@ def test_bad_request_and_contacts_warn_once_and_keep_the_last() -> None:
 def test_manual_flying_trot_slows_down_and_switches_at_a_touchdown_boundary() -> None:
     cfg = GaitFsmConfig()
     r = Runner(cfg)
-    r.run(4.0, GaitRequest.TROT, (2.0, 0.0, 0.0))
+    r.run(4.0, RequestedGait.TROT, (2.0, 0.0, 0.0))
     assert r.st.cmd_vel[0] == pytest.approx(2.0)
     n0 = len(r.log)
-    r.run(3.0, GaitRequest.FLYING_TROT, (2.0, 0.0, 0.0))
+    r.run(3.0, RequestedGait.FLYING_TROT, (2.0, 0.0, 0.0))
     log = r.log[n0:]
     i = next(k for k, s in enumerate(log) if s.gait == Gait.FLYING_TROT)
     before, at = log[i - 1], log[i]
@@ -355,7 +355,7 @@ def test_manual_flying_trot_slows_down_and_switches_at_a_touchdown_boundary() ->
 
 def _auto_to_flying() -> Runner:
     r = Runner()
-    r.run(8.0, GaitRequest.AUTO, (2.5, 0.0, 0.0),
+    r.run(8.0, RequestedGait.AUTO, (2.5, 0.0, 0.0),
           until=lambda s: s.gait == Gait.FLYING_TROT and not s.transition_in_progress)
     return r
 
@@ -373,13 +373,13 @@ def test_auto_hysteresis_and_switch_down_on_speed() -> None:
     cfg = GaitFsmConfig()
     r = _auto_to_flying()
     mid = 0.5 * (cfg.auto_up_speed + cfg.auto_down_speed)
-    st = r.run(3.0, GaitRequest.AUTO, (mid, 0.0, 0.0))
+    st = r.run(3.0, RequestedGait.AUTO, (mid, 0.0, 0.0))
     assert st.gait == Gait.FLYING_TROT  # between the thresholds: stays
-    st = r.run(4.0, GaitRequest.AUTO, (1.0, 0.0, 0.0),
+    st = r.run(4.0, RequestedGait.AUTO, (1.0, 0.0, 0.0),
                until=lambda s: s.gait == Gait.TROT)
     assert st.gait == Gait.TROT
     assert "auto: speed 1.00 < auto_down_speed" in st.transition_reason
-    st = r.run(3.0, GaitRequest.AUTO, (mid, 0.0, 0.0))
+    st = r.run(3.0, RequestedGait.AUTO, (mid, 0.0, 0.0))
     assert st.gait == Gait.TROT  # between the thresholds: stays
 
 
@@ -390,7 +390,7 @@ def test_auto_hysteresis_and_switch_down_on_speed() -> None:
 ])
 def test_auto_switches_down_for_safety(odom_kw: dict, needle: str) -> None:
     r = _auto_to_flying()
-    st = r.run(4.0, GaitRequest.AUTO, (2.5, 0.0, 0.0),
+    st = r.run(4.0, RequestedGait.AUTO, (2.5, 0.0, 0.0),
                odom=lambda rr: steady_odom(rr.st, **odom_kw),
                until=lambda s: s.gait == Gait.TROT)
     assert st.gait == Gait.TROT
@@ -400,14 +400,14 @@ def test_auto_switches_down_for_safety(odom_kw: dict, needle: str) -> None:
 def test_unsafe_manual_flying_trot_is_refused_with_a_reason() -> None:
     cfg = GaitFsmConfig()
     r = _trotting(cfg)
-    r.run(3.0, GaitRequest.TROT, (1.0, 0.0, 0.0))
+    r.run(3.0, RequestedGait.TROT, (1.0, 0.0, 0.0))
 
     # A slow sway of 0.045 rad > theta_limp is not steady. (An oscillation at the stride
     # frequency is part of a steady gait: the conditions use the one-cycle moving average.)
     def wobbly(rr: Runner) -> OdomState:
         return steady_odom(rr.st, pitch=0.045 * math.sin(2 * math.pi * 0.4 * rr.t))
-    r.run(3.0, GaitRequest.TROT, (1.0, 0.0, 0.0), odom=wobbly)  # the sway fills the window
-    st = r.run(3.0, GaitRequest.FLYING_TROT, (1.0, 0.0, 0.0), odom=wobbly)
+    r.run(3.0, RequestedGait.TROT, (1.0, 0.0, 0.0), odom=wobbly)  # the sway fills the window
+    st = r.run(3.0, RequestedGait.FLYING_TROT, (1.0, 0.0, 0.0), odom=wobbly)
     assert all(s.gait == Gait.TROT for s in r.log[-int(3.0 / DT):])
     assert "flying trot refused" in st.transition_reason
     assert "pitch" in st.transition_reason and "theta_limp" in st.transition_reason
@@ -415,47 +415,47 @@ def test_unsafe_manual_flying_trot_is_refused_with_a_reason() -> None:
     def drifting(rr: Runner) -> OdomState:
         return OdomState(lin_vel=(1.0 + 0.3 * math.sin(4 * rr.t), 0.0, 0.0),
                          terrain_inclination=0.0)
-    r.run(2.0, GaitRequest.TROT, (1.0, 0.0, 0.0), odom=drifting)
-    st = r.run(1.5, GaitRequest.FLYING_TROT, (1.0, 0.0, 0.0), odom=drifting)
+    r.run(2.0, RequestedGait.TROT, (1.0, 0.0, 0.0), odom=drifting)
+    st = r.run(1.5, RequestedGait.FLYING_TROT, (1.0, 0.0, 0.0), odom=drifting)
     assert st.gait == Gait.TROT and "v_lim" in st.transition_reason
     # terrain too steep: refused too
-    st = r.run(0.5, GaitRequest.FLYING_TROT, (1.0, 0.0, 0.0),
+    st = r.run(0.5, RequestedGait.FLYING_TROT, (1.0, 0.0, 0.0),
                odom=lambda rr: steady_odom(rr.st, terrain=0.3))
     assert st.gait == Gait.TROT and "psi_limp" in st.transition_reason
     # once safe and steady, the same request is obeyed
-    st = r.run(5.0, GaitRequest.FLYING_TROT, (1.0, 0.0, 0.0),
+    st = r.run(5.0, RequestedGait.FLYING_TROT, (1.0, 0.0, 0.0),
                until=lambda s: s.gait == Gait.FLYING_TROT)
     assert st.gait == Gait.FLYING_TROT
 
 
 def test_flying_trot_from_stand_goes_through_trot() -> None:
     r = Runner()
-    st = r.run(DT, GaitRequest.FLYING_TROT, (1.0, 0.0, 0.0))
+    st = r.run(DT, RequestedGait.FLYING_TROT, (1.0, 0.0, 0.0))
     assert st.gait == Gait.TROT and "trot first" in st.transition_reason
-    st = r.run(0.5, GaitRequest.FLYING_TROT, (1.0, 0.0, 0.0))
+    st = r.run(0.5, RequestedGait.FLYING_TROT, (1.0, 0.0, 0.0))
     assert st.gait == Gait.TROT and "not yet steady" in st.transition_reason
 
 
 def test_stop_is_smooth_and_ends_with_both_pairs_down() -> None:
     cfg = GaitFsmConfig()
     r = Runner(cfg)
-    r.run(3.0, GaitRequest.TROT, (1.0, 0.0, 0.0))
+    r.run(3.0, RequestedGait.TROT, (1.0, 0.0, 0.0))
     n0 = len(r.log)
-    st = r.run(4.0, GaitRequest.STAND, (1.0, 0.0, 0.0), until=lambda s: s.gait == Gait.STAND)
+    st = r.run(4.0, RequestedGait.STAND, (1.0, 0.0, 0.0), until=lambda s: s.gait == Gait.STAND)
     assert st.gait == Gait.STAND and all(st.stance)
     assert "stopped with both pairs down" in st.transition_reason
     log = r.log[n0:]
     assert all(pair_stance(s, G1) or pair_stance(s, G2) for s in log)
     assert max(abs(v) for v in log[-2].cmd_vel) <= cfg.stop_speed
     assert st.cmd_vel[0] <= cfg.stop_speed
-    st = r.run(0.5, GaitRequest.STAND, (1.0, 0.0, 0.0))
+    st = r.run(0.5, RequestedGait.STAND, (1.0, 0.0, 0.0))
     assert st.cmd_vel == (0.0, 0.0, 0.0) and all(st.stance)
 
 
 def test_stand_request_in_flying_trot_goes_via_trot() -> None:
     r = _auto_to_flying()
     n0 = len(r.log)
-    st = r.run(8.0, GaitRequest.STAND, (2.5, 0.0, 0.0), until=lambda s: s.gait == Gait.STAND)
+    st = r.run(8.0, RequestedGait.STAND, (2.5, 0.0, 0.0), until=lambda s: s.gait == Gait.STAND)
     assert st.gait == Gait.STAND
     gaits = [s.gait for s in r.log[n0:]]
     assert Gait.TROT in gaits

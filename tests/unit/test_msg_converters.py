@@ -8,10 +8,10 @@ import pytest
 
 msg = pytest.importorskip("scalf_msgs.msg", reason="scalf_msgs not built (scripts/setup.sh)")
 
-from scalf_gait_fsm.gait_types import Gait, GaitRequest, GaitState  # noqa: E402
+from scalf_gait_fsm.gait_types import Gait, GaitState, RequestedGait  # noqa: E402
 from scalf_gait_fsm.gait_state_msg import fill_gait_state_msg, gait_state_from_msg  # noqa: E402
 from scalf_planner.leg_targets_msg import fill_leg_targets_msg, leg_targets_from_msg  # noqa: E402
-from scalf_planner.planner_core import LegTargets  # noqa: E402
+from scalf_planner.planner_core import LegPlan  # noqa: E402
 from scalf_vmc.bridge import velocity_force_scale  # noqa: E402
 from scalf_vmc.gait_inputs import VmcGaitInputs  # noqa: E402
 
@@ -19,7 +19,7 @@ from scalf_vmc.gait_inputs import VmcGaitInputs  # noqa: E402
 def _gait_state(rng: np.random.Generator) -> GaitState:
     r = [float(x) for x in rng.uniform(0.1, 0.9, 9)]
     return GaitState(
-        t=1.25, gait=Gait.FLYING_TROT, requested=GaitRequest.AUTO, step_frequency=r[0],
+        t=1.25, gait=Gait.FLYING_TROT, requested=RequestedGait.AUTO, step_frequency=r[0],
         t_stand=r[1], t_swing=r[2], t_sky=r[3], v_takeoff=r[4], v_touchdown=-r[5],
         cycle_phase=r[6], stance=(True, False, False, True), leg_phase=(0.1, 0.2, 0.3, 0.4),
         gain_ramp=(1.0, 0.0, 0.5, 0.25), transition_in_progress=True,
@@ -35,7 +35,7 @@ def test_gait_state_round_trip_keeps_what_the_message_carries() -> None:
     # what the message does not carry comes back as the core's defaults
     assert back == dataclasses.replace(gs, clock_rate=None, leg_phase_rate=None,
                                        transition_target=None, events=(), warnings=())
-    assert isinstance(back.gait, Gait) and isinstance(back.requested, GaitRequest)
+    assert isinstance(back.gait, Gait) and isinstance(back.requested, RequestedGait)
     # every field of the message but the header was written (none left at its default)
     default = msg.GaitState()
     for name in msg.GaitState.get_fields_and_field_types():
@@ -53,14 +53,14 @@ def test_a_gait_state_with_an_unknown_gait_is_refused() -> None:
         gait_state_from_msg(m, 0.0)
 
 
-def _leg_targets(rng: np.random.Generator) -> LegTargets:
+def _leg_targets(rng: np.random.Generator) -> LegPlan:
     r = [float(x) for x in rng.uniform(-1.0, 1.0, 7)]
-    return LegTargets(t=0.5, swing=(False, True, True, False),
-                      foot_position=rng.uniform(-0.5, 0.5, (4, 3)),
-                      foot_velocity=rng.uniform(-2.0, 2.0, (4, 3)), height=0.8 + 0.1 * r[0],
-                      height_rate=r[1], vx=r[2], vy=r[3], roll=r[4], pitch=r[5],
-                      yaw_rate=r[6], roll_rate=0.7, pitch_rate=-0.2, terrain_pitch=0.1,
-                      placement=np.ones((4, 2)))
+    return LegPlan(t=0.5, swing=(False, True, True, False),
+                   foot_position=rng.uniform(-0.5, 0.5, (4, 3)),
+                   foot_velocity=rng.uniform(-2.0, 2.0, (4, 3)), height=0.8 + 0.1 * r[0],
+                   height_rate=r[1], vx=r[2], vy=r[3], roll=r[4], pitch=r[5],
+                   yaw_rate=r[6], roll_rate=0.7, pitch_rate=-0.2, terrain_pitch=0.1,
+                   placement=np.ones((4, 2)))
 
 
 def test_leg_targets_round_trip_keeps_what_the_message_carries() -> None:
@@ -103,7 +103,7 @@ def test_vmc_gait_inputs_from_the_converted_messages() -> None:
 
 def test_torso_state_from_the_estimate_to_each_reader() -> None:
     """The estimate filled into /torso_state reads back as the FSM's and planner's OdomState
-    and as the VMC's TorsoState with the same numbers (quaternion order converted)."""
+    and as the VMC's TorsoEstimate with the same numbers (quaternion order converted)."""
     from types import SimpleNamespace
 
     from scalf_estimator.torso_state_msg import fill_torso_state_msg

@@ -14,9 +14,9 @@ from scalf_gait_fsm.gait_core import GaitFsm
 from scalf_gait_fsm.gait_timing import Timing, flight_timing
 from scalf_gait_fsm.gait_types import (
     Gait,
-    GaitRequest,
     GaitState,
     OdomState,
+    RequestedGait,
     rpy_to_quat,
 )
 from scalf_planner.planner_core import (
@@ -171,7 +171,7 @@ def test_yaw_rate_maps_to_tangential_hip_velocity() -> None:
 
 def _gait_state(**kw: object) -> GaitState:
     tm = flight_timing(1.5, 0.0, 0.0, G)
-    base = dict(t=0.0, gait=Gait.TROT, requested=GaitRequest.TROT, step_frequency=1.5,
+    base = dict(t=0.0, gait=Gait.TROT, requested=RequestedGait.TROT, step_frequency=1.5,
                 clock_rate=1.5, t_stand=tm.t_stand, t_swing=tm.t_swing, t_sky=0.0,
                 v_takeoff=0.0, v_touchdown=0.0, cycle_phase=0.2,
                 stance=(True, True, True, True), leg_phase=(0.5,) * 4,
@@ -213,7 +213,7 @@ def test_turn_placement_steps_outward_by_the_pendulum_offset() -> None:
     assert placement(1.0, straight) == pytest.approx(placement(0.0, straight))
 
 
-def _run_stack(seconds: float, request: GaitRequest, cmd: tuple[float, float, float],
+def _run_stack(seconds: float, request: RequestedGait, cmd: tuple[float, float, float],
                fsm: GaitFsm | None = None, pl: PlannerCore | None = None,
                t0: float = 0.0) -> tuple[list, GaitFsm, PlannerCore, float]:
     fsm = fsm or GaitFsm(GaitFsmConfig())
@@ -230,7 +230,7 @@ def _run_stack(seconds: float, request: GaitRequest, cmd: tuple[float, float, fl
 
 
 def test_swing_trajectory_lands_on_the_raibert_target_continuously() -> None:
-    out, *_ = _run_stack(3.0, GaitRequest.TROT, (0.8, 0.1, 0.2))
+    out, *_ = _run_stack(3.0, RequestedGait.TROT, (0.8, 0.1, 0.2))
     leg = 1
     swings, cur = [], []
     for st, lt, _ in out:
@@ -253,10 +253,10 @@ def test_swing_trajectory_lands_on_the_raibert_target_continuously() -> None:
 
 
 def test_torso_height_targets_trot_and_flying_trot() -> None:
-    out, fsm, pl, t = _run_stack(2.0, GaitRequest.TROT, (1.0, 0.0, 0.0))
+    out, fsm, pl, t = _run_stack(2.0, RequestedGait.TROT, (1.0, 0.0, 0.0))
     assert all(lt.height == RP.stand_height and lt.height_rate == 0.0
                for _, lt, _ in out[-300:])
-    out2, *_ = _run_stack(4.0, GaitRequest.FLYING_TROT, (1.5, 0.0, 0.0), fsm, pl, t)
+    out2, *_ = _run_stack(4.0, RequestedGait.FLYING_TROT, (1.5, 0.0, 0.0), fsm, pl, t)
     ft = [(st, lt) for st, lt, _ in out2 if st.gait == Gait.FLYING_TROT]
     assert len(ft) > 500
     h = np.array([lt.height for _, lt, _ in out2])
@@ -282,7 +282,7 @@ def test_torso_height_targets_trot_and_flying_trot() -> None:
 def test_planner_works_from_the_message_fields_alone() -> None:
     """Without clock_rate / leg_phase_rate (not in scalf_msgs/GaitState) the planner
     estimates the phase rate and gives the same targets after the first swing tick."""
-    out, *_ = _run_stack(3.0, GaitRequest.TROT, (0.8, 0.0, 0.1))
+    out, *_ = _run_stack(3.0, RequestedGait.TROT, (0.8, 0.0, 0.1))
     pl = PlannerCore(RP)
     worst = 0.0
     for k, (st, lt, odom) in enumerate(out):

@@ -15,7 +15,7 @@ from scipy.spatial.transform import Rotation
 from scalf_description.params import load_robot_params
 from scalf_gait_fsm.gait_config import GaitFsmConfig
 from scalf_gait_fsm.gait_core import GaitFsm
-from scalf_gait_fsm.gait_types import Gait, GaitRequest, OdomState
+from scalf_gait_fsm.gait_types import Gait, OdomState, RequestedGait
 from scalf_gait_fsm.terrain_ahead import (
     INVALID_KINDS, TerrainAhead, TerrainAheadConfig, load_terrain_ahead_config)
 
@@ -245,7 +245,7 @@ RAMP_20_AT_HIPS = cast(ramp(HIP_X + 0.3, 20.0), H)  # a 20 deg ramp 0.3 m ahead
 
 def _flying(cfg: GaitFsmConfig | None = None) -> _Run:
     r = _Run(cfg)
-    r.run(8.0, GaitRequest.AUTO, 2.5, lambda t: FLAT,
+    r.run(8.0, RequestedGait.AUTO, 2.5, lambda t: FLAT,
           until=lambda s: s.gait == Gait.FLYING_TROT and not s.transition_in_progress)
     assert r.st.gait == Gait.FLYING_TROT
     assert max(x[1].inclination for x in r.log) < 1e-6
@@ -254,7 +254,7 @@ def _flying(cfg: GaitFsmConfig | None = None) -> _Run:
 
 def test_auto_never_enters_flying_trot_with_a_slope_ahead() -> None:
     r = _Run()
-    st = r.run(10.0, GaitRequest.AUTO, 2.5, lambda t: RAMP_20_AT_HIPS)
+    st = r.run(10.0, RequestedGait.AUTO, 2.5, lambda t: RAMP_20_AT_HIPS)
     assert all(x[1].inclination > PSI for x in r.log)  # the stimulus, every tick
     assert all(x[2].gait != Gait.FLYING_TROT for x in r.log)
     assert st.gait == Gait.TROT and st.cmd_vel[0] == pytest.approx(2.5)  # fast enough
@@ -265,10 +265,10 @@ def test_auto_never_enters_flying_trot_with_a_slope_ahead() -> None:
 def test_auto_leaves_flying_trot_when_a_slope_appears_without_slowing_first() -> None:
     cfg = GaitFsmConfig()
     r = _flying(cfg)
-    r.run(2.0, GaitRequest.AUTO, 2.5, lambda t: FLAT)
+    r.run(2.0, RequestedGait.AUTO, 2.5, lambda t: FLAT)
     t0 = r.t
     n0 = len(r.log)
-    st = r.run(2.0, GaitRequest.AUTO, 2.5, lambda t: RAMP_20_AT_HIPS,
+    st = r.run(2.0, RequestedGait.AUTO, 2.5, lambda t: RAMP_20_AT_HIPS,
                until=lambda s: s.gait == Gait.TROT)
     assert st.gait == Gait.TROT
     assert "safety: terrain inclination" in st.transition_reason
@@ -281,7 +281,7 @@ def test_auto_leaves_flying_trot_when_a_slope_appears_without_slowing_first() ->
     assert st.cmd_vel[0] > 2.0  # not slowed to transition_speed first
     assert any("no speed reduction" in e for x in r.log[n0:] for e in x[2].events)
     # and it stays in trot while the slope is there
-    r.run(3.0, GaitRequest.AUTO, 2.5, lambda t: RAMP_20_AT_HIPS)
+    r.run(3.0, RequestedGait.AUTO, 2.5, lambda t: RAMP_20_AT_HIPS)
     assert all(x[2].gait == Gait.TROT for x in r.log[-int(3.0 / DT):])
 
 
@@ -290,9 +290,9 @@ def test_terrain_exit_with_the_speed_reduction_takes_over_a_second() -> None:
     too slow for the range the beam sees (docs/architecture.md §5)."""
     cfg = dataclasses.replace(GaitFsmConfig(), terrain_exit_immediate=False)
     r = _flying(cfg)
-    r.run(2.0, GaitRequest.AUTO, 2.5, lambda t: FLAT)
+    r.run(2.0, RequestedGait.AUTO, 2.5, lambda t: FLAT)
     t0 = r.t
-    st = r.run(4.0, GaitRequest.AUTO, 2.5, lambda t: RAMP_20_AT_HIPS,
+    st = r.run(4.0, RequestedGait.AUTO, 2.5, lambda t: RAMP_20_AT_HIPS,
                until=lambda s: s.gait == Gait.TROT)
     assert st.gait == Gait.TROT and "safety: terrain inclination" in st.transition_reason
     assert r.t - t0 > (2.5 - cfg.transition_speed) / cfg.accel_vx
@@ -300,17 +300,17 @@ def test_terrain_exit_with_the_speed_reduction_takes_over_a_second() -> None:
 
 def test_missing_readings_only_block_when_the_sensor_is_required() -> None:
     r = _flying()
-    st = r.run(2.0, GaitRequest.AUTO, 2.5, lambda t: math.inf)  # no return: unknown ahead
+    st = r.run(2.0, RequestedGait.AUTO, 2.5, lambda t: math.inf)  # no return: unknown ahead
     assert st.gait == Gait.FLYING_TROT and r.conv.counts["no_return"] > 0
     cfg = dataclasses.replace(GaitFsmConfig(), terrain_sensor_required=True)
     r = _flying(cfg)
-    st = r.run(2.0, GaitRequest.AUTO, 2.5, lambda t: math.nan,
+    st = r.run(2.0, RequestedGait.AUTO, 2.5, lambda t: math.nan,
                until=lambda s: s.gait == Gait.TROT)
     assert st.gait == Gait.TROT
     assert "no terrain inclination measurement ahead" in st.transition_reason
     # held over a short dropout: no exit within range_hold_time
     r = _flying(cfg)
-    st = r.run(CFG.range_hold_time * 0.8, GaitRequest.AUTO, 2.5, lambda t: math.nan)
+    st = r.run(CFG.range_hold_time * 0.8, RequestedGait.AUTO, 2.5, lambda t: math.nan)
     assert st.gait == Gait.FLYING_TROT
 
 

@@ -10,7 +10,7 @@ import pytest
 
 from scalf_description.kinematics import LegKinematics
 from scalf_description.params import load_robot_params
-from scalf_vmc.interfaces import Attitude, TorsoState, TorsoTargets, quat_from_rpy
+from scalf_vmc.interfaces import Attitude, TorsoEstimate, TorsoTargets, quat_from_rpy
 from scalf_vmc.leg_control import (
     GainRamp,
     LegGains,
@@ -20,8 +20,8 @@ from scalf_vmc.leg_control import (
     swing_torque,
 )
 from scalf_vmc.vmc_core import (
-    LegTargets,
     VmcCore,
+    VmcFootTargets,
     VmcGains,
     load_vmc_gains,
     vmc_gains_from_dict,
@@ -50,10 +50,10 @@ def standing_q(height: float, roll: float = 0.0, pitch: float = 0.0) -> np.ndarr
 
 
 def stand_state(height: float = PARAMS.stand_height, vz: float = 0.0, roll: float = 0.0,
-                pitch: float = 0.0) -> TorsoState:
-    return TorsoState(position=np.array([0.0, 0.0, height]),
-                      quat_wxyz=quat_from_rpy(roll, pitch, 0.0),
-                      lin_vel_world=np.array([0.0, 0.0, vz]))
+                pitch: float = 0.0) -> TorsoEstimate:
+    return TorsoEstimate(position=np.array([0.0, 0.0, height]),
+                         quat_wxyz=quat_from_rpy(roll, pitch, 0.0),
+                         lin_vel_world=np.array([0.0, 0.0, vz]))
 
 
 # ---------------------------------------------------------------- leg control signs
@@ -162,10 +162,10 @@ def test_virtual_wrench_signs() -> None:
 
 def test_feedback_frames() -> None:
     """Velocities are rotated into the yaw frame; rates come from omega_H = R_rp omega_B."""
-    st = TorsoState(position=np.array([1.0, 2.0, 0.8]),
-                    quat_wxyz=quat_from_rpy(0.0, 0.3, np.pi / 2),
-                    lin_vel_world=np.array([0.0, 1.0, 0.2]),
-                    ang_vel_body=np.array([0.0, 0.5, 0.0]))
+    st = TorsoEstimate(position=np.array([1.0, 2.0, 0.8]),
+                       quat_wxyz=quat_from_rpy(0.0, 0.3, np.pi / 2),
+                       lin_vel_world=np.array([0.0, 1.0, 0.2]),
+                       ang_vel_body=np.array([0.0, 0.5, 0.0]))
     att = Attitude().update(st.quat_wxyz)
     assert (att.roll, att.pitch, att.yaw) == pytest.approx((0.0, 0.3, np.pi / 2))
     fb = TorsoFeedback().update(st, att)
@@ -262,7 +262,7 @@ def test_zero_stance_is_swing_only() -> None:
     q = PARAMS.home_q.copy()
     qd = np.linspace(-0.5, 0.5, 12)
     tgt = PARAMS.stand_foot_positions + np.array([0.05, 0.0, 0.08])
-    lt = LegTargets(position=tgt, velocity=np.zeros((4, 3)))
+    lt = VmcFootTargets(position=tgt, velocity=np.zeros((4, 3)))
     core.compute(stand_state(), q, qd, NONE, lt, dt=0.002)  # first tick: swing gains set
     tau, rep = core.compute(stand_state(), q, qd, NONE, lt, dt=0.002)
     assert rep.qp_status == "no_stance"

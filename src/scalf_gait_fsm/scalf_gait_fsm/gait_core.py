@@ -19,7 +19,7 @@ from typing import Any, Mapping, Sequence
 from scalf_gait_fsm.fall_monitor import FallInput, FallMonitor
 from scalf_gait_fsm.gait_config import GaitFsmConfig
 from scalf_gait_fsm.gait_types import (
-    _EPS, Gait, GaitRequest, GaitState, OdomState, _parse_request)
+    _EPS, Gait, GaitState, OdomState, RequestedGait, _parse_request)
 from scalf_gait_fsm.leg_scheduler import LegScheduler
 from scalf_gait_fsm.stability_monitor import StabilityMonitor
 from scalf_gait_fsm.transition_policy import TransitionPolicy
@@ -72,7 +72,7 @@ class GaitFsm:
         return self._policy.reason
 
     def step(self, t: float, dt: float, contacts4: Sequence[bool] | None,
-             request: GaitRequest | int | str | None, cmd_vel3: Sequence[float] | None,
+             request: RequestedGait | int | str | None, cmd_vel3: Sequence[float] | None,
              odom_state: OdomState | None) -> GaitState:
         """Advance by dt [s] to time t [s] and return the gait state.
 
@@ -169,7 +169,7 @@ class GaitFsm:
         """A fall latched: stand at once (no transition), with the request reset to STAND."""
         self._scheduler.gait = Gait.STAND
         self._policy.trans = None
-        self._request = GaitRequest.STAND
+        self._request = RequestedGait.STAND
         for leg in self._scheduler.legs:
             leg.stance, leg.held = True, False
         self._monitor.reset()

@@ -40,7 +40,7 @@ from scalf_gait_fsm.gait_state_msg import fill_gait_state_msg
 from scalf_gait_fsm.odom_state_msg import odom_state_from_msg
 from scalf_gait_fsm.gait_config import GaitFsmConfig
 from scalf_gait_fsm.gait_core import GaitFsm
-from scalf_gait_fsm.gait_types import Gait, GaitRequest as Req
+from scalf_gait_fsm.gait_types import Gait, RequestedGait
 from scalf_gait_fsm.terrain_ahead import TerrainAhead, TerrainAheadConfig, TerrainReading
 from scalf_msgs.msg import FootContacts, GaitRequest, GaitState, TorsoState
 
@@ -58,8 +58,9 @@ _HANDLING = {"nan": "NaN", "no_return": "no return (inf)", "below_min": "below r
              "above_max": "above range_max", "short_run": "a footprint less than "
              "range_min_run ahead of the front hips", "bad_state": "an unusable torso state",
              "missing": "no /terrain_range of this tick within range_timeout"}
-_REQUESTS = {GaitRequest.STAND: Req.STAND, GaitRequest.TROT: Req.TROT,
-             GaitRequest.FLYING_TROT: Req.FLYING_TROT, GaitRequest.AUTO: Req.AUTO}
+_REQUESTS = {GaitRequest.STAND: RequestedGait.STAND, GaitRequest.TROT: RequestedGait.TROT,
+             GaitRequest.FLYING_TROT: RequestedGait.FLYING_TROT,
+             GaitRequest.AUTO: RequestedGait.AUTO}
 
 
 def _fmt(cmd: tuple[float, float, float]) -> str:
@@ -89,7 +90,7 @@ class GaitFsmNode(Node):
         lims = [cfg.limits(g) for g in (Gait.TROT, Gait.FLYING_TROT)]
         self.envelope = (min(x[0] for x in lims), max(x[1] for x in lims),
                          max(x[2] for x in lims), max(x[3] for x in lims))
-        self.request: Req | None = None
+        self.request: RequestedGait | None = None
         self.cmd: tuple[float, float, float] | None = None
         self.odom: dict[int, TorsoState] = {}
         self.fc: dict[int, FootContacts] = {}

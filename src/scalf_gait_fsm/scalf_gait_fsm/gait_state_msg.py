@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from scalf_gait_fsm.gait_types import Gait, GaitRequest, GaitState
+from scalf_gait_fsm.gait_types import Gait, GaitState, RequestedGait
 
 
 def fill_gait_state_msg(msg: Any, gs: GaitState) -> Any:
@@ -36,7 +36,7 @@ def gait_state_from_msg(msg: Any, t: float) -> GaitState:
     names a `gait` or `requested` value that is none of the message's constants."""
     c = msg.cmd_vel
     try:
-        gait, requested = Gait(int(msg.gait)), GaitRequest(int(msg.requested))
+        gait, requested = Gait(int(msg.gait)), RequestedGait(int(msg.requested))
     except ValueError:
         raise ValueError(f"/gait_state: gait {msg.gait} / requested {msg.requested} is not "
                          "one of STAND, TROT, FLYING_TROT (AUTO: requested only)") from None

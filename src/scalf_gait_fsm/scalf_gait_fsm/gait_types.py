@@ -27,7 +27,7 @@ class Gait(IntEnum):
     FLYING_TROT = 2
 
 
-class GaitRequest(IntEnum):
+class RequestedGait(IntEnum):
     """Requested gait; AUTO lets the FSM choose (values match scalf_msgs/GaitState)."""
 
     STAND = 0
@@ -39,16 +39,16 @@ class GaitRequest(IntEnum):
 _GAIT_TEXT = {Gait.STAND: "stand", Gait.TROT: "trot", Gait.FLYING_TROT: "flying trot"}
 
 
-def _parse_request(r: Any) -> GaitRequest:
-    if isinstance(r, GaitRequest):
+def _parse_request(r: Any) -> RequestedGait:
+    if isinstance(r, RequestedGait):
         return r
     if isinstance(r, str):
         key = r.strip().upper().replace(" ", "_").replace("-", "_")
-        if key in GaitRequest.__members__:
-            return GaitRequest[key]
+        if key in RequestedGait.__members__:
+            return RequestedGait[key]
         raise ValueError(f"unknown gait request {r!r}")
     if isinstance(r, (int,)) and not isinstance(r, bool):
-        return GaitRequest(int(r))  # ValueError if out of range
+        return RequestedGait(int(r))  # ValueError if out of range
     raise ValueError(f"unknown gait request {r!r}")
 
 
@@ -121,7 +121,7 @@ class GaitState:
 
     t: float                                   # time of this state [s]
     gait: Gait                                 # active gait
-    requested: GaitRequest                     # last valid request (may be AUTO)
+    requested: RequestedGait                   # last valid request (may be AUTO)
     step_frequency: float                      # f of the active gait [Hz]
     t_stand: float                             # eq. 1 [s]
     t_swing: float                             # eq. 1 [s]
@@ -150,6 +150,6 @@ class GaitState:
 
 
 __all__ = [
-    "G1", "G2", "LEG_NAMES", "Gait", "GaitRequest", "GaitState", "OdomState", "quat_to_rpy",
+    "G1", "G2", "LEG_NAMES", "Gait", "GaitState", "OdomState", "RequestedGait", "quat_to_rpy",
     "rpy_to_quat",
 ]

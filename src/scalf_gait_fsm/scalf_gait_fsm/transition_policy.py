@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 from scalf_gait_fsm.gait_config import GaitFsmConfig
-from scalf_gait_fsm.gait_types import _EPS, _GAIT_TEXT, Gait, GaitRequest, OdomState
+from scalf_gait_fsm.gait_types import _EPS, _GAIT_TEXT, Gait, OdomState, RequestedGait
 from scalf_gait_fsm.leg_scheduler import LegScheduler
 from scalf_gait_fsm.stability_monitor import StabilityMonitor
 
@@ -51,14 +51,14 @@ class TransitionPolicy:
 
     # ------------------------------------------------------------------ decisions
 
-    def desired_gait(self, t: float, request: GaitRequest, cmd_raw: Sequence[float],
+    def desired_gait(self, t: float, request: RequestedGait, cmd_raw: Sequence[float],
                      odom: OdomState | None) -> tuple[Gait, str]:
         """Gait wanted now from the request, auto mode and the safety conditions."""
         c = self.cfg
         req = request
         g = self.trans.target if self.trans is not None else self._sched.gait
         self.refusal = ""
-        auto = req == GaitRequest.AUTO
+        auto = req == RequestedGait.AUTO
         if auto:
             speed = _speed(cmd_raw)
             moving = max(speed, abs(cmd_raw[2])) > c.auto_stand_speed

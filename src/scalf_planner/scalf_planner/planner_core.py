@@ -216,7 +216,7 @@ def load_planner_config(path: str | Path | None = None) -> PlannerConfig:
 
 
 @dataclass
-class LegTargets:
+class LegPlan:
     """Planner output; arrays per leg in the order RF, LF, RH, LH, leg frames {O_i}."""
 
     t: float                   # time of the gait state [s]
@@ -381,7 +381,7 @@ class PlannerCore:
     # ------------------------------------------------------------------ step
 
     def step(self, gait_state: Any, odom_state: Any = None,
-             cmd: Sequence[float] | None = None) -> LegTargets:
+             cmd: Sequence[float] | None = None) -> LegPlan:
         """Targets for this tick. gait_state: GaitState (or an object with its fields);
         odom_state: OdomState or None; cmd: (vx, vy, wz), default gait_state.cmd_vel (the
         FSM-limited command, which is what the planner should follow)."""
@@ -467,7 +467,7 @@ class PlannerCore:
             pos[i] = (y[0], y[1], z)
             vel[i] = (yd[0] * scale, yd[1] * scale, zd * scale)
         self._prev_t = t
-        return LegTargets(
+        return LegPlan(
             t=t, swing=tuple(swing_flags),  # type: ignore[arg-type]
             foot_position=pos, foot_velocity=vel, height=h, height_rate=hd, vx=vx_d,
             vy=vy_d, roll=0.0, pitch=pitch_d, yaw_rate=wz_d, terrain_pitch=self._slope,
@@ -490,7 +490,7 @@ def swing_z(kp: ZKeypoints, t_in_swing: float) -> tuple[float, float]:
 
 
 __all__ = [
-    "LegTargets", "PlannerConfig", "PlannerCore", "ZKeypoints", "cubic_segment",
+    "LegPlan", "PlannerConfig", "PlannerCore", "ZKeypoints", "cubic_segment",
     "default_config_path", "hip_velocity", "load_planner_config", "raibert_foot", "swing_z",
     "z_keypoints",
 ]

@@ -44,7 +44,7 @@ from scalf_sim.profile import SimProfile, load_profile
 from scalf_sim.sim_core import SimCore
 from scalf_vmc.bridge import FallResponse, StandSupervisor, torso_state_from_msg
 from scalf_vmc.gait_inputs import VmcGaitInputs
-from scalf_vmc.interfaces import LegTargets, TorsoTargets
+from scalf_vmc.interfaces import TorsoTargets, VmcFootTargets
 from scalf_vmc.vmc_core import VmcCore, load_vmc_gains
 
 
@@ -115,7 +115,7 @@ class InProcessHarness:
         self._ts_msg = TorsoStateMsg()
         self.vmc_gait_inputs = VmcGaitInputs()
 
-    def _vmc_gait_inputs(self) -> tuple[tuple[bool, ...], LegTargets | None,
+    def _vmc_gait_inputs(self) -> tuple[tuple[bool, ...], VmcFootTargets | None,
                                         TorsoTargets | None]:
         """What the VMC node makes of /gait_state and /leg_targets of tick k-1 (the same
         `VmcGaitInputs` on the same converted messages)."""

@@ -13,7 +13,7 @@ import numpy as np
 
 from scalf_description.kinematics import LegKinematics
 from scalf_description.params import RobotParams
-from scalf_vmc.interfaces import TorsoState
+from scalf_vmc.interfaces import TorsoEstimate
 from scalf_vmc.leg_control import clamp_torques
 
 
@@ -30,19 +30,19 @@ def quat_to_matrix(q_wxyz: np.ndarray) -> np.ndarray:
 def torso_state_from_estimate(position: np.ndarray, quat_wxyz: np.ndarray,
                               vel_body: np.ndarray, ang_vel_body: np.ndarray,
                               height_above_ground: float,
-                              terrain_pitch: float = 0.0) -> TorsoState:
+                              terrain_pitch: float = 0.0) -> TorsoEstimate:
     """VMC input from what /odom (twist in base_link) and /torso_state carry."""
     q = np.asarray(quat_wxyz, dtype=float)
     r = quat_to_matrix(q)
     tp = float(terrain_pitch)
-    return TorsoState(position=np.asarray(position, dtype=float), quat_wxyz=q,
-                      lin_vel_world=r @ np.asarray(vel_body, dtype=float),
-                      ang_vel_body=np.asarray(ang_vel_body, dtype=float),
-                      height=float(height_above_ground),
-                      terrain_pitch=tp if math.isfinite(tp) else 0.0)
+    return TorsoEstimate(position=np.asarray(position, dtype=float), quat_wxyz=q,
+                         lin_vel_world=r @ np.asarray(vel_body, dtype=float),
+                         ang_vel_body=np.asarray(ang_vel_body, dtype=float),
+                         height=float(height_above_ground),
+                         terrain_pitch=tp if math.isfinite(tp) else 0.0)
 
 
-def torso_state_from_msg(ts: Any) -> TorsoState:
+def torso_state_from_msg(ts: Any) -> TorsoEstimate:
     """VMC input from a scalf_msgs/TorsoState (the node's and the in-process harness's)."""
     o, v = ts.orientation, ts.velocity_body
     return torso_state_from_estimate(

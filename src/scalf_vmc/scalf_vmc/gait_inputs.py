@@ -9,23 +9,23 @@ from typing import Any
 import numpy as np
 
 from scalf_vmc.bridge import velocity_force_scale
-from scalf_vmc.interfaces import LegTargets, TorsoTargets
+from scalf_vmc.interfaces import TorsoTargets, VmcFootTargets
 
 ALL_STANCE = (True, True, True, True)
 
 
 class VmcGaitInputs:
     """Turns a gait state (scalf_gait_fsm's GaitState: `stance`, `step_frequency`,
-    `t_stand`) and the planner's LegTargets (scalf_planner's: `swing`, `foot_position`,
+    `t_stand`) and the planner's LegPlan (scalf_planner's: `swing`, `foot_position`,
     `foot_velocity` (4, 3), the torso targets) into the VmcCore.compute inputs. The
-    returned LegTargets and TorsoTargets are reused: valid until the next call."""
+    returned VmcFootTargets and TorsoTargets are reused: valid until the next call."""
 
     def __init__(self) -> None:
-        self.legs = LegTargets(position=np.zeros((4, 3)), velocity=np.zeros((4, 3)))
+        self.legs = VmcFootTargets(position=np.zeros((4, 3)), velocity=np.zeros((4, 3)))
         self.torso = TorsoTargets()
 
     def __call__(self, gait: Any | None, targets: Any | None
-                 ) -> tuple[tuple[bool, ...], LegTargets | None, TorsoTargets | None]:
+                 ) -> tuple[tuple[bool, ...], VmcFootTargets | None, TorsoTargets | None]:
         """(stance, legs, torso): the stance mask of `gait` (None: all four); with
         `targets` None no foot targets and no torso targets (a stand); foot targets only
         when a leg swings."""

@@ -15,8 +15,8 @@ import numpy as np
 
 
 @dataclass
-class TorsoState:
-    """Estimated torso state (from the estimator, never ground truth)."""
+class TorsoEstimate:
+    """The VMC's view of the torso estimate (/torso_state, never ground truth)."""
 
     position: np.ndarray = field(default_factory=lambda: np.zeros(3))  # B in world [m]
     quat_wxyz: np.ndarray = field(default_factory=lambda: np.array([1.0, 0.0, 0.0, 0.0]))
@@ -52,8 +52,9 @@ class TorsoTargets:
 
 
 @dataclass
-class LegTargets:
-    """Foot targets (4, 3) per leg in the leg frames {O_i}, order RF LF RH LH [m, m/s].
+class VmcFootTargets:
+    """The VMC's input of the planner's foot targets: (4, 3) per leg in the leg frames
+    {O_i}, order RF LF RH LH [m, m/s].
 
     Used by the swing spring-damper (eq. 12) and, while the gains ramp, by stance legs."""
 

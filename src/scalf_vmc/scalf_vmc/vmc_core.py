@@ -28,7 +28,7 @@ import numpy as np
 from scalf_description.config_loader import config_from_mapping, params_section, read_params_file
 from scalf_description.kinematics import LegKinematics
 from scalf_description.params import RobotParams, package_config
-from scalf_vmc.interfaces import Attitude, LegTargets, TorsoState, TorsoTargets
+from scalf_vmc.interfaces import Attitude, TorsoEstimate, TorsoTargets, VmcFootTargets
 from scalf_vmc.actuator_comp import TorqueLead
 from scalf_vmc.leg_control import (
     GainRamp,
@@ -48,7 +48,7 @@ from scalf_vmc.qp import (
 from scalf_vmc.wrench import TorsoFeedback, TorsoGains, virtual_wrench
 
 __all__ = [
-    "LegTargets", "TorsoState", "TorsoTargets", "VmcCore", "VmcGains", "VmcReport",
+    "TorsoEstimate", "TorsoTargets", "VmcCore", "VmcFootTargets", "VmcGains", "VmcReport",
     "load_vmc_gains", "vmc_gains_from_dict",
 ]
 
@@ -72,7 +72,7 @@ class VmcGains:
     # centre, v_d += k_c * (mean foot xy relative to B, frame H). Not in the paper. [1/s]
     stand_center_gain: float = 2.0
     # Not in the paper: the friction pyramid (and f_z bounds) of the "yaw" QP frame follow
-    # the estimated ground slope (TorsoState.terrain_pitch) beyond this deadband, instead of
+    # the estimated ground slope (TorsoEstimate.terrain_pitch) beyond this deadband, instead of
     # world z. [rad]; a negative value turns it off.
     terrain_cone_deadband: float = 0.05
     # On a slope the pyramid (in the terrain frame) widens along the slope and narrows
@@ -246,11 +246,11 @@ class VmcCore:
 
     def compute(
         self,
-        state: TorsoState,
+        state: TorsoEstimate,
         joint_q12: np.ndarray,
         joint_qd12: np.ndarray,
         stance_mask4: Sequence[bool],
-        leg_targets: LegTargets | None = None,
+        leg_targets: VmcFootTargets | None = None,
         torso_targets: TorsoTargets | None = None,
         dt: float = 0.0,
         ramp_mask4: Sequence[bool] | None = None,
@@ -357,7 +357,7 @@ class VmcCore:
         )
         return tau.copy(), report
 
-    def _terrain_tilt(self, state: TorsoState) -> float:
+    def _terrain_tilt(self, state: TorsoEstimate) -> float:
         """Slope pitch the QP's pyramid follows: terrain_pitch less the deadband, 0 inside
         it (continuous), or 0 when turned off."""
         dead = self.gains.terrain_cone_deadband

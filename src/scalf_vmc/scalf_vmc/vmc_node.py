@@ -65,7 +65,7 @@ from scalf_msgs.msg import ForceDistribution, GaitState, LegTargets as LegTarget
 from scalf_planner.leg_targets_msg import leg_targets_from_msg
 from scalf_vmc.bridge import FallResponse, StandSupervisor, torso_state_from_msg
 from scalf_vmc.gait_inputs import ALL_STANCE, VmcGaitInputs
-from scalf_vmc.interfaces import LegTargets, TorsoTargets, rp_matrix
+from scalf_vmc.interfaces import TorsoTargets, VmcFootTargets, rp_matrix
 from scalf_vmc.vmc_core import VmcCore, vmc_gains_from_dict
 
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)  # see sim_node.py
@@ -392,7 +392,7 @@ class VmcNode(Node):
         return (np.asarray(js.position, dtype=float)[self.idx],
                 np.asarray(js.velocity, dtype=float)[self.idx])
 
-    def _gait_view(self, ns: int) -> tuple[tuple[bool, ...], LegTargets | None,
+    def _gait_view(self, ns: int) -> tuple[tuple[bool, ...], VmcFootTargets | None,
                                            TorsoTargets | None]:
         """Stance mask and targets from the gait inputs (`VmcGaitInputs`, as the in-process
         harness), or a stand if missing/stale (or after joining a running graph, until

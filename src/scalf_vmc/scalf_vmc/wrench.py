@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from scalf_vmc.interfaces import Attitude, TorsoState, TorsoTargets
+from scalf_vmc.interfaces import Attitude, TorsoEstimate, TorsoTargets
 
 
 @dataclass
@@ -65,7 +65,7 @@ class TorsoFeedback:
     pitch_rate: float = 0.0
     yaw_rate: float = 0.0
 
-    def update(self, state: TorsoState, att: Attitude) -> TorsoFeedback:
+    def update(self, state: TorsoEstimate, att: Attitude) -> TorsoFeedback:
         """Fill from the estimated state and its attitude (in place); returns self."""
         p = state.position
         v = state.lin_vel_world
