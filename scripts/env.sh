@@ -37,17 +37,27 @@ if [ -f "$_scalf_root/ros2_ws/install/local_setup.bash" ]; then
 fi
 # This host only, by default (what scalf_tools.dds_env gives the graphs it starts): with Fast
 # DDS, the range SYSTEM_DEFAULT and scripts/fastdds_localhost.xml (UDPv4 on 127.0.0.1, no shared
-# memory; that file says why); with another rmw, the range LOCALHOST. Not with a range or a
-# profile of your own: a profile of your own gets the range LOCALHOST.
-if [ -z "${ROS_AUTOMATIC_DISCOVERY_RANGE:-}" ]; then
-  if [ -z "${FASTRTPS_DEFAULT_PROFILES_FILE:-}" ] \
-      && [ "${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}" = rmw_fastrtps_cpp ]; then
-    export ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT
-    export FASTRTPS_DEFAULT_PROFILES_FILE="$_scalf_root/scripts/fastdds_localhost.xml"
-  else
-    export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
-  fi
+# memory; that file says why); with another rmw, the range LOCALHOST. More than one host
+# (docs/driving.md, "Two computers"): ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET gets, with Fast DDS,
+# scripts/fastdds_subnet.xml (UDPv4 on every interface, no shared memory). A profile of your
+# own is left alone (and without a range gets LOCALHOST); one of ours from an earlier source
+# follows the range.
+_scalf_profile="${FASTRTPS_DEFAULT_PROFILES_FILE:-}"
+case "$_scalf_profile" in "$_scalf_root"/scripts/fastdds_*.xml) _scalf_profile="" ;; esac
+if [ "${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}" = rmw_fastrtps_cpp ] && [ -z "$_scalf_profile" ]
+then
+  case "${ROS_AUTOMATIC_DISCOVERY_RANGE:-}" in
+    SUBNET)
+      export FASTRTPS_DEFAULT_PROFILES_FILE="$_scalf_root/scripts/fastdds_subnet.xml" ;;
+    "" | SYSTEM_DEFAULT)
+      export ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT
+      export FASTRTPS_DEFAULT_PROFILES_FILE="$_scalf_root/scripts/fastdds_localhost.xml" ;;
+    *) unset FASTRTPS_DEFAULT_PROFILES_FILE ;;   # LOCALHOST or OFF, as you set it
+  esac
+elif [ -z "${ROS_AUTOMATIC_DISCOVERY_RANGE:-}" ]; then
+  export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 fi
+unset _scalf_profile
 # Single-threaded BLAS: the cores multiply tiny matrices, where OpenBLAS threads only cost CPU
 # on 2 cores, and a threaded reduction order makes lockstep runs differ in the last bits.
 export OPENBLAS_NUM_THREADS="${OPENBLAS_NUM_THREADS:-1}"

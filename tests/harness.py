@@ -99,8 +99,10 @@ class Graph:
 
     def start(self, package: str, executable: str, *args: str, name: str | None = None,
               params: dict[str, Any] | None = None,
-              params_files: list[str | Path] | None = None) -> Child:
-        """Start `ros2 run package executable args --ros-args ...` and return the child."""
+              params_files: list[str | Path] | None = None,
+              netns: str | None = None, env: dict[str, str] | None = None) -> Child:
+        """Start `ros2 run package executable args --ros-args ...` and return the child
+        (in network namespace `netns` if given, with `env` instead of self.env())."""
         cmd = ["ros2", "run", package, executable, *args]
         ros_args: list[str] = []
         for pf in params_files or []:
@@ -114,7 +116,10 @@ class Graph:
         name = name or executable
         log_path = self.log_dir / f"{name}-{len(self.children)}.log"
         fh = open(log_path, "wb")
-        proc = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT, env=self.env(),
+        # `ip netns exec` execs the command: the child's pid is the node's
+        prefix = ["ip", "netns", "exec", netns] if netns else []
+        proc = subprocess.Popen(prefix + cmd, stdout=fh, stderr=subprocess.STDOUT,
+                                env=env if env is not None else self.env(),
                                 start_new_session=True, stdin=subprocess.DEVNULL)
         fh.close()
         child = Child(name=name, cmd=cmd, proc=proc, log_path=log_path)

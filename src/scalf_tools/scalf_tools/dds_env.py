@@ -1,9 +1,11 @@
-"""The DDS environment of a graph's processes: this host only, and no shared memory.
+"""The DDS environment of a graph's processes: this host only, and no shared memory; or, for
+a graph on more than one host, the subnet.
 
-scripts/env.sh gives a shell the same default; this module is for the programs that start
-nodes themselves (the scenario runner, the integration-test harness), so that their graphs get
-it whatever the calling shell set. The reason, and what the profile contains, is in
-scripts/fastdds_localhost.xml.
+scripts/env.sh gives a shell the same default (and the subnet one when the shell asks for
+ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET); this module is for the programs that start nodes
+themselves (the scenario runner, the integration-test harness), so that their graphs get it
+whatever the calling shell set. The reason, and what the profiles contain, is in
+scripts/fastdds_localhost.xml and scripts/fastdds_subnet.xml.
 """
 
 from __future__ import annotations
@@ -17,12 +19,12 @@ PROFILE = "FASTRTPS_DEFAULT_PROFILES_FILE"
 FASTRTPS = "rmw_fastrtps_cpp"
 
 
-def profile_path(env: Mapping[str, str]) -> Path:
-    """scripts/fastdds_localhost.xml of this checkout (SCALF_ROOT, set by scripts/env.sh)."""
+def profile_path(env: Mapping[str, str], name: str = "localhost") -> Path:
+    """scripts/fastdds_<name>.xml of this checkout (SCALF_ROOT, set by scripts/env.sh)."""
     root = env.get("SCALF_ROOT")
     if not root:
         raise RuntimeError("SCALF_ROOT is not set: source scripts/env.sh first")
-    path = Path(root) / "scripts" / "fastdds_localhost.xml"
+    path = Path(root) / "scripts" / f"fastdds_{name}.xml"
     if not path.is_file():
         raise RuntimeError(f"the Fast DDS profile {path} is missing")
     return path
@@ -40,6 +42,19 @@ def localhost_dds_env(env: Mapping[str, str]) -> dict[str, str]:
         out[PROFILE] = str(profile_path(out))
     else:
         out[RANGE] = "LOCALHOST"
+    return out
+
+
+def subnet_dds_env(env: Mapping[str, str]) -> dict[str, str]:
+    """`env` with discovery on the subnet (the standard ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET;
+    ROS_STATIC_PEERS, if set, adds unicast peers), as scripts/env.sh gives a shell that asks
+    for it. With Fast DDS: our profile, UDPv4 on every interface without shared memory."""
+    out = dict(env)
+    out[RANGE] = "SUBNET"
+    if out.get("RMW_IMPLEMENTATION", FASTRTPS) == FASTRTPS:
+        out[PROFILE] = str(profile_path(out, "subnet"))
+    else:
+        out.pop(PROFILE, None)
     return out
 
 
