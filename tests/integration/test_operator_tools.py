@@ -18,13 +18,15 @@ from pathlib import Path
 
 import psutil
 import pytest
+from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import Twist
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from graph_helpers import QOS, Operator, start_full_graph
 from harness import ROOT, Probe, proc_report, wait_for
 from ros_helpers import PdCommander
 from scalf_msgs.msg import GaitRequest, GaitState
-from scalf_tools.operator.processes import said
+from scalf_tools.bag.recorder_status import reached
 
 NODE_NAMES = {"sim", "estimator", "vmc", "gait_fsm", "planner", "state_publisher"}
 
@@ -314,6 +316,8 @@ def _assert_stopped_by_signal(b: Bringup) -> None:
     assert b.proc.returncode == 0, out
 
 
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
 BAG_TOPICS = ("/clock", "/joint_states", "/imu", "/foot_contacts", "/odom", "/torso_state",
               "/gait_state", "/leg_targets", "/joint_commands", "/sim/realtime_stats", "/tf",
               "/tf_static", "/robot_description")
@@ -334,8 +338,14 @@ def test_bringup_ctrl_c_stops_every_child_and_finalizes_the_bag(tmp_path: Path,
         # Every topic checked in the bag below: the recorder finds topics by polling the
         # graph, and the planner (niced) may come last (a CI run stopped before the
         # recorder had /leg_targets).
-        wait_for(lambda: all(said(b.log("record"), f"receiving {t}") for t in BAG_TOPICS), 60.0,
-                 f"the recorder to receive {BAG_TOPICS}")
+        probe.subscribe("/record/topics", DiagnosticStatus, LATCHED, keep=1)
+
+        def states() -> dict[str, str]:
+            m = probe.last("/record/topics")
+            return {kv.key: kv.value for kv in m.values} if m is not None else {}
+        need = {t: "receiving" for t in BAG_TOPICS}
+        wait_for(lambda: reached(states(), need), 60.0,
+                 f"the recorder to receive {BAG_TOPICS} (/record/topics)")
         assert "realtime" in b.log("sim")
         took = _stop_and_check(b, procs, lambda: os.killpg(b.proc.pid, signal.SIGINT))
         print(f"bringup: {len(procs)} children stopped {took:.2f} s after SIGINT")

@@ -235,16 +235,3 @@ def test_help_prints_every_option(capsys: pytest.CaptureFixture[str]) -> None:
     assert exc.value.code == 0
     out = " ".join(capsys.readouterr().out.split())
     assert "--domain" in out and "pid % 50" in out
-
-
-def test_said_matches_a_whole_topic_not_a_prefix_of_another() -> None:
-    """The runner waits for the recorder's "matched /tf": "matched /tf_static" is not it."""
-    from scalf_tools.operator.processes import said
-
-    log = ("[INFO] [1.0] [record]: matched /tf_static\n"
-           "[INFO] [1.1] [record]: subscribed /cmd_vel [geometry_msgs/msg/Twist] reliable\n")
-    assert not said(log, "matched /tf")
-    assert said(log, "matched /tf_static")
-    assert said(log, "subscribed /cmd_vel")
-    assert said(log + "[INFO] [1.2] [record]: matched /tf\n", "matched /tf")
-    assert said("matched /tf", "matched /tf")  # at the end of the text, no newline

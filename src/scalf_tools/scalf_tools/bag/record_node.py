@@ -18,6 +18,9 @@
   metadata.yaml is rewritten then, so a crash loses at most the open chunk.
 - SIGINT / SIGTERM: stop subscribing, drain what DDS has already delivered, write the
   summary and metadata.yaml, exit 0.
+- Topics: `~/topics` (e.g. /record/topics; diagnostic_msgs/DiagnosticStatus, transient
+  local, on change; not recorded): each followed topic and its state, subscribed, matched
+  or receiving (`recorder_status`). The scenario runner waits on it; the log says the same.
 - Progress: `~/progress` (rosgraph_msgs/Clock, e.g. /record/progress; not recorded) carries
   the newest /clock the recorder has taken. A passive subscriber that the OS starves for
   longer than the publishers' history (sim: depth 100 = 200 ms at 500 Hz, other nodes 10)
@@ -34,6 +37,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import rclpy
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile,
@@ -47,6 +51,7 @@ from scalf_tools.msg_utils import msg_class
 from scalf_tools.node_utils import declare_string_array
 from scalf_tools.bag.recorder_core import (LossCounter, SimTimeStamper, Stamped, TopicFilter,
                                        subscription_qos)
+from scalf_tools.bag.recorder_status import state_of
 from scalf_tools.bag.typesupport import TypeRegistry, UnknownTypeError
 
 PARAMS = [
@@ -159,6 +164,10 @@ class Recorder(Node):
         self._pub_progress = self.create_publisher(
             Clock, "~/progress", QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
         self.progress_topic = self._pub_progress.topic_name
+        self._pub_topics = self.create_publisher(DiagnosticStatus, "~/topics", QoSProfile(
+            depth=1, reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        self._topics_dirty = True
         what = ("all topics" if not self.filter.topics and not self.p["regex"] else
                 f"topics {self.filter.topics} regex {self.p['regex']!r}")
         if self.p["exclude"]:
@@ -174,10 +183,10 @@ class Recorder(Node):
         message arrived ("receiving T": data flows; scripts can wait for that line)."""
         for s in self.subs.values():
             if not s.matched and s.sub.get_publisher_count() > 0:
-                s.matched = True
+                s.matched = self._topics_dirty = True
                 self.get_logger().info(f"matched {s.topic}")
         for name, types in self.get_topic_names_and_types():
-            if name == self.progress_topic:
+            if name in (self.progress_topic, self._pub_topics.topic_name):
                 continue
             record = self.filter.matches(name)
             needed = record or (name == "/clock" and self.p["time_source"] == "sim")
@@ -218,7 +227,7 @@ class Recorder(Node):
                 continue
             self.subs[name] = _Sub(name, msgtype, sub, qos, record,
                                    [_bag_qos(i.qos_profile) for i in pubs], len(pubs))
-            self._ws_dirty = True
+            self._ws_dirty = self._topics_dirty = True
             self.get_logger().info(f"subscribed {name} [{msgtype}] {qos[0]} {qos[1]}"
                                    f"{'' if record else ' (for timestamps only)'}")
 
@@ -263,7 +272,17 @@ class Recorder(Node):
             self._progress_msg.clock.sec, self._progress_msg.clock.nanosec = divmod(
                 self._progress_ns, 1_000_000_000)
             self._pub_progress.publish(self._progress_msg)
+        if self._topics_dirty:
+            self._publish_topics()
         return n
+
+    def _publish_topics(self) -> None:
+        self._topics_dirty = False
+        msg = DiagnosticStatus(name=self.get_fully_qualified_name(),
+                               message=f"recording to {self.writer.path}")
+        msg.values = [KeyValue(key=s.topic, value=state_of(s.matched, s.received))
+                      for s in self.subs.values()]
+        self._pub_topics.publish(msg)
 
     def _take_all(self, s: _Sub) -> int:
         n = 0
@@ -278,7 +297,7 @@ class Recorder(Node):
             if self.t_first_msg is None:
                 self.t_first_msg = self.t_last_msg
             if not s.received:
-                s.received = True
+                s.received = self._topics_dirty = True
                 self.get_logger().info(f"receiving {s.topic}")
             now = time.monotonic_ns()
             src = info.get("source_timestamp") or time.time_ns()

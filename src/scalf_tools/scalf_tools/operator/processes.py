@@ -4,7 +4,6 @@ groups, their logs, stopping them, their CPU time (no rclpy)."""
 from __future__ import annotations
 
 import os
-import re
 import signal
 import subprocess
 import time
@@ -58,12 +57,6 @@ class Child:
         """SIGINT, then SIGTERM, then SIGKILL; returns the signal that ended it ('' if it had
         already exited)."""
         return stop_together([self], grace)[0]
-
-
-def said(log: str, what: str) -> bool:
-    """True if a line of `log` has `what` followed by a space or the line's end: "matched
-    /tf" is not said by "matched /tf_static" (a plain substring test took it for it)."""
-    return re.search(rf"{re.escape(what)}(\s|$)", log, re.M) is not None
 
 
 def stop_together(children: list[Child], grace: float = 6.0) -> list[str]:
@@ -166,15 +159,17 @@ def ros_cmd(pkg: str, exe: str, params: dict[str, Any]) -> list[str]:
 
 
 def wait_until(pred: Any, timeout: float, what: str, procs: Processes,
-               spin: Any = None) -> None:
-    """Poll `pred` (spinning `spin` if given); RunError on timeout or a dead child."""
+               spin: Any = None, detail: Any = None) -> None:
+    """Poll `pred` (spinning `spin` if given); RunError on timeout (with `detail()`, if
+    given: what is still missing) or a dead child."""
     deadline = time.monotonic() + timeout
     while not pred():
         dead = procs.dead()
         if dead:
             raise _died(dead[0], f"while waiting for {what}")
         if time.monotonic() > deadline:
-            raise RunError(f"timed out after {timeout:.0f} s waiting for {what}")
+            more = f": {detail()}" if detail is not None else ""
+            raise RunError(f"timed out after {timeout:.0f} s waiting for {what}{more}")
         if spin is not None:
             spin(0.05)
         else:

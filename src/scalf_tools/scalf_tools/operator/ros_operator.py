@@ -48,12 +48,13 @@ class PoseWatch:
 
 
 class Operator:
-    """The runner's rclpy node: /clock and /record/progress in; events out."""
+    """The runner's rclpy node: /clock, /record/progress and /record/topics in; events out."""
 
     def __init__(self, domain_id: int) -> None:
         import rclpy
         from geometry_msgs.msg import Twist, WrenchStamped
-        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from diagnostic_msgs.msg import DiagnosticStatus
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         from rosgraph_msgs.msg import Clock
         from std_srvs.srv import Trigger
 
@@ -84,6 +85,10 @@ class Operator:
         self.rec_ns = -1
         self.node.create_subscription(Clock, "/clock", self._on_clock, qos)
         self.node.create_subscription(Clock, "/record/progress", self._on_progress, qos)
+        self.rec_topics: dict[str, str] = {}   # topic -> the recorder's state of it
+        self.node.create_subscription(DiagnosticStatus, "/record/topics", self._on_topics,
+                                      QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                                                 durability=DurabilityPolicy.TRANSIENT_LOCAL))
         self.pending: list[Any] = []
         self.qos = qos
         self.watch: PoseWatch | None = None
@@ -117,6 +122,9 @@ class Operator:
 
     def _on_progress(self, msg: Any) -> None:
         self.rec_ns = max(self.rec_ns, msg.clock.sec * 1_000_000_000 + msg.clock.nanosec)
+
+    def _on_topics(self, msg: Any) -> None:
+        self.rec_topics = {kv.key: kv.value for kv in msg.values}
 
     def spin(self, timeout: float) -> None:
         """Process callbacks for `timeout` s (natively: no Python per spin of an event)."""

@@ -27,10 +27,11 @@ import time
 from pathlib import Path
 from typing import Any
 
+from scalf_tools.bag.recorder_status import missing, reached
 from scalf_tools.dds_env import localhost_dds_env
 from scalf_tools.graph import CONTROL_GRAPH, node
 from scalf_tools.operator.processes import (TAG, Processes, RunError, _died, group_cpu_s, ros_cmd,
-                                            said, say, wait_until)
+                                            say, wait_until)
 from scalf_tools.operator.ros_operator import Operator
 from scalf_tools.operator.scenario_report import finish
 from scalf_tools.scenario.model import Scenario
@@ -69,13 +70,12 @@ def run_graph(sc: Scenario, out: Path, domain_id: int, timeout: float,
         # recorder follows every topic. The state publisher (/robot_description, /tf_static,
         # /tf) is not a controller: it makes the bag show the robot in Foxglove and RViz
         # (docs/foxglove.md).
-        rec = procs.start("record", ros_cmd(node("record").package, "record",
-                                            {"output": str(bag)}))
+        procs.start("record", ros_cmd(node("record").package, "record", {"output": str(bag)}))
         op = Operator(domain_id)
         watch = op.watch_pose(sc)   # `when` events: /odom, subscribed before the graph starts
         sim_params = sc.sim_params()
         sim_params.setdefault("command_timeout", 5.0)
-        sim = procs.start("sim", ros_cmd(node("sim").package, "sim", sim_params))
+        procs.start("sim", ros_cmd(node("sim").package, "sim", sim_params))
         procs.start("state_publisher", ros_cmd(node("state_publisher").package,
                                                "state_publisher", {}))
         for n in CONTROL_GRAPH:
@@ -86,14 +86,14 @@ def run_graph(sc: Scenario, out: Path, domain_id: int, timeout: float,
         # (/joint_commands, /torso_wrench, /force_distribution) appear with it; its first
         # command waits until its publishers are matched with every subscriber it sees
         # (start_settle), the recorder's too.
-        need = [f"receiving {t}" for t in ("/clock", "/joint_states", "/imu", "/foot_contacts",
-                                           "/ground_truth/odom", "/robot_description",
-                                           "/tf_static", "/torso_state")]
-        need += [f"subscribed {t}" for t in ("/cmd_vel", "/gait_request", "/disturbance")]
-        need += [f"matched {t}" for t in ("/tf", "/gait_state", "/leg_targets")]
-        wait_until(lambda: all(said(rec.text(), n) for n in need), 120.0,
+        need = {t: "receiving" for t in ("/clock", "/joint_states", "/imu", "/foot_contacts",
+                                         "/ground_truth/odom", "/robot_description",
+                                         "/tf_static", "/torso_state")}
+        need.update({t: "subscribed" for t in ("/cmd_vel", "/gait_request", "/disturbance")})
+        need.update({t: "matched" for t in ("/tf", "/gait_state", "/leg_targets")})
+        wait_until(lambda: reached(op.rec_topics, need), 120.0,
                    "the recorder to follow the sim, the state publisher and the controllers",
-                   procs, op.spin)
+                   procs, op.spin, lambda: "; ".join(missing(op.rec_topics, need)))
         wait_until(lambda: (op.pub_gait.get_subscription_count() >= 2
                             and op.pub_cmd.get_subscription_count() >= 2
                             and op.pub_push.get_subscription_count() >= 2), 60.0,
@@ -112,7 +112,8 @@ def run_graph(sc: Scenario, out: Path, domain_id: int, timeout: float,
             vmc = procs.start(exe if attempt == 0 else f"{exe}-{attempt}",
                               ros_cmd(pkg, exe, sc.params.get(exe, {})))
             try:
-                wait_until(lambda: "first command received" in sim.text(), 30.0,
+                # the sim re-sends tick 0 until the first command; then /clock moves on
+                wait_until(lambda: op.sim_ns > 0, 30.0,
                            "the sim to step (first command)", procs, op.spin)
                 break
             except RunError:
