@@ -1,5 +1,5 @@
 """Flying trot and trot <-> flying-trot transitions over ROS (issue 7), lockstep. The ten
-manual round trips and AUTO's fall-back after a push run in the in-process harness
+manual round trips and AUTO (a speed ramp, a push) run in the in-process harness
 (tests/unit/test_gaits_inprocess.py)."""
 
 from __future__ import annotations
@@ -81,30 +81,3 @@ def test_flying_trot_3_2_m_s(graph, probe) -> None:
     assert mean_v >= 3.0
     assert min(per_cycle) >= 1
     assert abs(median_flight - t_sky) <= 0.25 * t_sky
-
-
-def test_auto_mode_speed_ramp_up_and_down(graph, probe) -> None:
-    """AUTO under a ramp 0 -> 3.2 -> 0 m/s switches up and back down, with reasons."""
-    op = Operator(probe)
-    probe.subscribe("/gait_state", GaitState, QOS, keep=40000)
-    start_full_graph(graph)
-    op.wait_until(0.5, 60.0)
-    op.gait(GaitRequest.AUTO)
-    t = 1.0
-    for v in np.arange(0.25, 3.21, 0.25).tolist() + [3.2] * 4 + \
-            np.arange(3.0, -0.01, -0.25).tolist():
-        op.wait_until(t)
-        op.cmd(v)
-        t += 0.5
-    op.wait_until(t + 3.0)
-    gs = _gait_states(probe)
-    changes = [(ns_of(b) * 1e-9, a.gait, b.gait, b.transition_reason)
-               for a, b in zip(gs, gs[1:]) if a.gait != b.gait]
-    print("auto mode gait changes: " + "; ".join(f"{t:.2f} s {a}->{b} ({r})"
-                                                for t, a, b, r in changes))
-    ups = [c for c in changes if c[1] == GaitState.TROT and c[2] == GaitState.FLYING_TROT]
-    downs = [c for c in changes if c[1] == GaitState.FLYING_TROT and c[2] == GaitState.TROT]
-    assert ups and "auto_up_speed" in ups[0][3]
-    assert downs and "auto_down_speed" in downs[-1][3]
-    assert ups[0][0] < downs[-1][0]
-    assert op.window(0.0, op.clock())["pos"][:, 2].min() > 0.45

@@ -1,11 +1,11 @@
 """Gait behaviour of the controller in the in-process harness (the cores the nodes run, with
 the nodes' parameters, composed without DDS): trot in place, lateral, yaw and reverse
-tracking, ten manual trot <-> flying-trot round trips, AUTO's fall-back to trot after a
-push, and an early touch-down on a block. Their assertions are those they
+tracking, ten manual trot <-> flying-trot round trips, AUTO under a speed ramp and its
+fall-back to trot after a push, and an early touch-down on a block. Their assertions are those they
 had over ROS (issues 6 and 7); the ROS-vs-in-process identity tests
 (tests/integration/test_trot.py, test_vmc_stand.py) tie the harness to the graph bit for bit,
-and tests/integration/ keeps the trot speed steps, the 3.2 m/s flying trot, AUTO under a
-speed ramp and before a ramp and the paper's transitions over ROS."""
+and tests/integration/ keeps the trot speed steps, the 3.2 m/s flying trot, AUTO before a
+ramp (the terrain condition) and the paper's transitions over ROS."""
 
 from __future__ import annotations
 
@@ -130,6 +130,31 @@ def test_ten_manual_round_trips() -> None:
     flying = sum(1 for g in r.logs if g.extra["gait"] is not None
                  and g.extra["gait"].gait == Gait.FLYING_TROT)
     assert flying >= 10 * 500, "the stimulus: at least 1 s of flying trot per round trip"
+
+
+def test_auto_mode_speed_ramp_up_and_down() -> None:
+    """AUTO under a ramp 0 -> 3.2 -> 0 m/s switches up and back down, with reasons."""
+    r = Run()
+    r.until(0.5)
+    r.h.request = "auto"
+    t = 1.0
+    for v in np.arange(0.25, 3.21, 0.25).tolist() + [3.2] * 4 + \
+            np.arange(3.0, -0.01, -0.25).tolist():
+        r.until(t)
+        r.h.cmd_vel = (v, 0.0, 0.0)
+        t += 0.5
+    r.until(t + 3.0)
+    gs = r.gaits()
+    changes = [(b.t, a.gait, b.gait, b.transition_reason)
+               for a, b in zip(gs, gs[1:]) if a.gait != b.gait]
+    print("auto mode gait changes: " + "; ".join(f"{t:.2f} s {a.name}->{b.name} ({why})"
+                                                for t, a, b, why in changes))
+    ups = [c for c in changes if c[1] == Gait.TROT and c[2] == Gait.FLYING_TROT]
+    downs = [c for c in changes if c[1] == Gait.FLYING_TROT and c[2] == Gait.TROT]
+    assert ups and "auto_up_speed" in ups[0][3]
+    assert downs and "auto_down_speed" in downs[-1][3]
+    assert ups[0][0] < downs[-1][0]
+    assert r.window(0.0, r.clock())["pos"][:, 2].min() > 0.45
 
 
 def test_auto_mode_push_falls_back_to_trot() -> None:
