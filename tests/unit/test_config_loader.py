@@ -16,11 +16,13 @@ from scalf_description.config_loader import (
 )
 from scalf_description.state_publisher_core import (
     StatePublisherConfig, load_state_publisher_config)
-from scalf_estimator.estimator_config import EstimatorConfig, load_estimator_config
+from scalf_estimator.estimator_config import (
+    EstimatorConfig, default_config_path, load_estimator_config, load_estimator_node_params)
 from scalf_gait_fsm.gait_config import GaitFsmConfig, load_gait_fsm_config
 from scalf_gait_fsm.terrain_ahead import TerrainAheadConfig, load_terrain_ahead_config
 from scalf_planner.planner_core import PlannerConfig, load_planner_config
-from scalf_vmc.vmc_core import VmcGains, load_vmc_gains, vmc_gains_from_dict
+from scalf_vmc.vmc_core import (
+    VmcGains, default_vmc_yaml, load_vmc_gains, load_vmc_node_params, vmc_gains_from_dict)
 
 SRC = Path(__file__).resolve().parents[2] / "src"
 
@@ -223,3 +225,41 @@ def test_every_loader_reads_the_params_file_layout(tmp_path: Path) -> None:
     path.write_text(yaml.safe_dump({"dt_max": 0.1}))
     with pytest.raises(ValueError, match="no ros__parameters section"):
         load_estimator_config(path)
+
+
+def test_the_nodes_own_parameters_are_read_from_their_files(tmp_path: Path) -> None:
+    """EstimatorNodeParams and VmcNodeParams from a copy of the package's file changed in
+    one value; a missing one is named."""
+    for rel, load, key, value in (
+            ("scalf_estimator/config/estimator.yaml", load_estimator_node_params,
+             "trust_force_low", 40.0),
+            ("scalf_vmc/config/vmc.yaml", load_vmc_node_params, "standup_time", 0.5)):
+        doc = yaml.safe_load((SRC / rel).read_text())
+        doc["/**"]["ros__parameters"][key] = value
+        path = tmp_path / Path(rel).name
+        path.write_text(yaml.safe_dump(doc))
+        assert getattr(load(path), key) == value, rel
+        del doc["/**"]["ros__parameters"][key]
+        path.write_text(yaml.safe_dump(doc))
+        with pytest.raises(ValueError, match=rf"missing parameters \['{key}'\]"):
+            load(path)
+
+
+def test_the_nodes_own_parameters_in_their_files_are_what_the_nodes_declare() -> None:
+    """The estimator's and the VMC's own parameters in the installed files equal the nodes'
+    declared defaults, in value and type (a double parameter given 30 is refused by ROS)."""
+    import dataclasses
+
+    pytest.importorskip("rclpy")
+    from scalf_estimator import estimator_node
+    from scalf_vmc import vmc_node
+
+    for node, params, file in ((estimator_node, load_estimator_node_params(),
+                                default_config_path()),
+                               (vmc_node, load_vmc_node_params(), default_vmc_yaml())):
+        declared = {p.name: p.default for p in node.NODE_PARAMS}
+        raw = params_section(read_params_file(file, lambda: file)[1])
+        for f in dataclasses.fields(params):
+            want = declared[f.name]
+            assert raw[f.name] == want and type(raw[f.name]) is type(want), f.name
+            assert getattr(params, f.name) == want, f.name

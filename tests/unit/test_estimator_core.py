@@ -133,19 +133,26 @@ def moving_stance(v: np.ndarray, n: int, yaw_rate: float = 0.0, p0=None,
 
 
 def test_config_file_matches_dataclass() -> None:
-    """The shipped params file sets every parameter, and to the dataclass defaults."""
+    """The shipped params file sets every parameter, and to the dataclass defaults; beside
+    them only the node's own (EstimatorNodeParams)."""
     cfg = load_estimator_config()
     assert cfg == EstimatorConfig()
+    import dataclasses
+
     import yaml
 
-    from scalf_estimator.estimator_config import default_config_path
+    from scalf_estimator.estimator_config import EstimatorNodeParams, default_config_path
 
     with open(default_config_path(), encoding="utf-8") as f:
         params = yaml.safe_load(f)["/**"]["ros__parameters"]
-    assert set(params) == {f.name for f in EstimatorConfig.__dataclass_fields__.values()}
+    own = {f.name for f in dataclasses.fields(EstimatorNodeParams)}
+    assert set(params) - own == {f.name for f in dataclasses.fields(EstimatorConfig)}
+    assert own <= set(params)
     # ROS 2 parameters are typed by the dataclass defaults: 1 is not 1.0, a list stays
     defaults = EstimatorConfig()
     for name, value in params.items():
+        if name in own:
+            continue
         want = type(getattr(defaults, name))
         want = list if want is tuple else want
         assert type(value) is want, f"{name}: {type(value).__name__} in the yaml"

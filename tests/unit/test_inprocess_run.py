@@ -105,6 +105,78 @@ def test_parameters_reach_the_cores() -> None:
     assert default.fsm.cfg.auto_up_speed != 1.7 and default.vmc.gains.torso.k_x != 1234.0
 
 
+# The estimator's and the VMC node's own parameters that the harness applies.
+OWN = ("contact_debounce_ticks", "trust_force_low", "trust_force_high", "prestart_kp",
+       "prestart_kd", "fall_kp", "fall_kd", "standup_time")
+
+
+def _applied(h: Any, monkeypatch: pytest.MonkeyPatch) -> dict[str, Any]:
+    """The values of OWN a harness applies, read off its parts (the trust bounds from the
+    contact_trust call of one tick)."""
+    from scalf_tools import inprocess
+
+    seen: list[tuple[float, float]] = []
+    real = inprocess.contact_trust
+
+    def spy(fz, contact, low, high, *args, **kw):  # noqa: ANN001, ANN002, ANN003
+        seen.append((low, high))
+        return real(fz, contact, low, high, *args, **kw)
+    monkeypatch.setattr(inprocess, "contact_trust", spy)
+    h.tick()
+    monkeypatch.setattr(inprocess, "contact_trust", real)
+    assert h.fall.supervisor is h.supervisor
+    return {"contact_debounce_ticks": h.debounce.ticks, "trust_force_low": seen[0][0],
+            "trust_force_high": seen[0][1], "prestart_kp": h.supervisor.kp,
+            "prestart_kd": h.supervisor.kd, "fall_kp": h.supervisor.crouch_kp,
+            "fall_kd": h.supervisor.crouch_kd, "standup_time": h.fall.standup_time}
+
+
+def test_the_harness_takes_the_nodes_own_parameters_from_their_files(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The default harness applies the contact debounce and trust bounds of the installed
+    config/estimator.yaml and the stand, crouch and stand-up of config/vmc.yaml, the files
+    the nodes load; changed copies of the files change it."""
+    import yaml
+
+    from scalf_description.config_loader import params_section, read_params_file
+    from scalf_estimator import estimator_config
+    from scalf_tools.inprocess import InProcessHarness
+    from scalf_vmc import vmc_core
+
+    files = {"estimator": estimator_config.default_config_path(),
+             "vmc": vmc_core.default_vmc_yaml()}
+    in_files = {k: v for f in files.values()
+                for k, v in params_section(read_params_file(f, lambda: f)[1]).items()}
+    assert _applied(InProcessHarness(), monkeypatch) == {k: in_files[k] for k in OWN}
+    changed = {"contact_debounce_ticks": 4, "trust_force_low": 45.0, "trust_force_high": 160.0,
+               "prestart_kp": 2800.0, "prestart_kd": 70.0, "fall_kp": 250.0, "fall_kd": 140.0,
+               "standup_time": 0.7}
+    assert all(changed[k] != in_files[k] for k in OWN)
+    for f in files.values():
+        doc = yaml.safe_load(f.read_text(encoding="utf-8"))
+        section = doc["/**"]["ros__parameters"]
+        section.update({k: v for k, v in changed.items() if k in section})
+        (tmp_path / f.name).write_text(yaml.safe_dump(doc), encoding="utf-8")
+    monkeypatch.setattr(estimator_config, "default_config_path",
+                        lambda: tmp_path / files["estimator"].name)
+    monkeypatch.setattr(vmc_core, "default_vmc_yaml", lambda: tmp_path / files["vmc"].name)
+    assert _applied(InProcessHarness(), monkeypatch) == changed
+
+
+def test_a_scenario_sets_the_nodes_own_parameters_of_the_harness(monkeypatch) -> None:
+    """trust_force_low / high and the VMC's crouch and stand-up from a scenario reach the
+    harness, neither refused nor ignored."""
+    sc = _sc(params={"estimator": {"trust_force_low": 40.0, "trust_force_high": 200.0},
+                     "vmc": {"fall_kd": 120.0, "standup_time": 0.5}})
+    setup = build_setup(sc)
+    assert setup.ignored == {}
+    got = _applied(inprocess_run.build_harness(setup), monkeypatch)
+    default = _applied(inprocess_run.build_harness(build_setup(_sc())), monkeypatch)
+    assert got == {**default, "trust_force_low": 40.0, "trust_force_high": 200.0,
+                   "fall_kd": 120.0, "standup_time": 0.5}
+    assert default["trust_force_low"] != 40.0 and default["standup_time"] != 0.5
+
+
 @pytest.mark.parametrize("params,key", [
     ({"sim": {"fault_imu_dropout_prob": 0.1}}, "params.sim.fault_imu_dropout_prob"),
     ({"sim": {"mode": "realtime"}}, "params.sim.mode"),

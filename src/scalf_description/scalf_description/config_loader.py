@@ -13,6 +13,10 @@ package's config/<node>.yaml. Each core's loader is three calls here:
   an integer, a number (a float field's int becomes a float), a list of numbers (a tuple of
   floats, the default's length) or a nested dataclass (a mapping of its fields). Unknown
   keys are errors unless `ignore` names them; then the config's validate(), if it has one.
+
+A node's own parameters in the same file (not core config; read by the in-process harness:
+EstimatorNodeParams, VmcNodeParams) are a dataclass without defaults, built with
+`required_config` from the entries of the section that are its fields, every one required.
 """
 from __future__ import annotations
 
@@ -88,6 +92,17 @@ def config_from_mapping(cls: type[T], values: Any, *, label: str | None = None,
     return cfg
 
 
+def required_config(cls: type[T], values: Mapping[str, Any], *, label: str) -> T:
+    """The dataclass `cls` from the entries of `values` that are its fields (others are left
+    alone); ValueError "<label>: missing parameters [...]" if one is not there, and on a
+    value of the wrong type as `config_from_mapping`."""
+    names = [f.name for f in dataclasses.fields(cls) if f.init]
+    missing = [n for n in names if n not in values]
+    if missing:
+        raise ValueError(f"{label}: missing parameters {missing}")
+    return config_from_mapping(cls, {n: values[n] for n in names}, label=label)
+
+
 def _build(cls: type[T], values: Mapping[str, Any], base: Any, label: str, prefix: str,
            ignore: Collection[str], to_float: bool) -> T:
     known = {f.name: f for f in dataclasses.fields(cls) if f.init}
@@ -142,4 +157,4 @@ def _value(f: dataclasses.Field, v: Any, name: str, label: str, to_float: bool) 
     return v  # no default and no scalar annotation: not checked
 
 
-__all__ = ["config_from_mapping", "params_section", "read_params_file"]
+__all__ = ["config_from_mapping", "params_section", "read_params_file", "required_config"]

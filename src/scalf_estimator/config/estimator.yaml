@@ -1,8 +1,9 @@
 # Parameters of the torso state estimator (scalf_estimator, EstimatorCore).
 # ROS 2 params file: `ros2 run scalf_estimator estimator --ros-args --params-file <this>`;
 # the pure loader scalf_estimator.estimator_config.load_estimator_config() reads it too.
-# Every key is a field of EstimatorConfig (unknown keys are an error). Gravity and the
-# foot radius come from scalf_description/config/robot.yaml, not from here.
+# Every key is a field of EstimatorConfig (unknown keys are an error) but the node's own at
+# the end (EstimatorNodeParams). Gravity and the foot radius come from
+# scalf_description/config/robot.yaml, not from here.
 # Noise values are standard deviations; "/sqrt(Hz)" ones are continuous-time densities
 # (variance per step = value^2 * dt), the others are per-sample (500 Hz control tick).
 /**:
@@ -64,3 +65,9 @@
     terrain_roll_prior_ratio: 10.0   # ridge across / along heading (2 feet: pitch line) [-]
     # ---- timing
     dt_max: 0.2                      # longer steps (a clock jump) are clamped to this [s]
+    # ---- the node's own, not EstimatorConfig: the contacts before the core
+    # (scalf_estimator.contacts), declared with their ranges in estimator_node.py; the
+    # in-process harness reads them here (EstimatorNodeParams)
+    contact_debounce_ticks: 3        # a contact counts after this many consecutive ticks [-]
+    trust_force_low: 30.0            # a contact below this normal load is not trusted [N]
+    trust_force_high: 150.0          # full contact trust above this normal load [N]

@@ -1,15 +1,18 @@
 """Parameters of the torso state estimator (``EstimatorConfig``) and their loader.
 
 Shared by the estimator's parts and read by the node (declared as ROS parameters) and the
-in-process harness; units and meaning of every field: config/estimator.yaml.
+in-process harness; units and meaning of every field: config/estimator.yaml. The node's own
+parameters in the same file (the contact debounce and trust bounds it applies before the
+core) are ``EstimatorNodeParams``, for the harness.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-from scalf_description.config_loader import config_from_mapping, params_section, read_params_file
+from scalf_description.config_loader import (
+    config_from_mapping, params_section, read_params_file, required_config)
 
 
 @dataclass
@@ -71,8 +74,23 @@ class EstimatorConfig:
 
     @classmethod
     def from_dict(cls, values: Mapping[str, Any]) -> "EstimatorConfig":
-        """Build from a mapping (e.g. ``ros__parameters``); unknown keys raise ValueError."""
-        return config_from_mapping(cls, values, to_float=False)
+        """Build from a mapping (e.g. ``ros__parameters``); unknown keys raise ValueError
+        (the node's own parameters, ``EstimatorNodeParams``, are skipped)."""
+        return config_from_mapping(cls, values, to_float=False, ignore=_NODE_PARAM_NAMES)
+
+
+@dataclass(frozen=True)
+class EstimatorNodeParams:
+    """The estimator node's own parameters in config/estimator.yaml, not EstimatorConfig:
+    the node debounces the contact flags and weighs them by the normal load before the core
+    (``scalf_estimator.contacts``)."""
+
+    contact_debounce_ticks: int   # a contact counts after this many consecutive ticks [-]
+    trust_force_low: float        # no contact trust below this normal load [N]
+    trust_force_high: float       # full contact trust above this normal load [N]
+
+
+_NODE_PARAM_NAMES = frozenset(f.name for f in fields(EstimatorNodeParams))
 
 
 def default_config_path() -> Path:
@@ -86,3 +104,10 @@ def load_estimator_config(path: str | Path | None = None) -> EstimatorConfig:
     """Read an estimator ROS 2 params file (``<node>: ros__parameters:``) into a config."""
     p, doc = read_params_file(path, default_config_path)
     return EstimatorConfig.from_dict(params_section(doc, None, where=str(p), required=True))
+
+
+def load_estimator_node_params(path: str | Path | None = None) -> EstimatorNodeParams:
+    """The node's own parameters of an estimator params file (default: the package's)."""
+    p, doc = read_params_file(path, default_config_path)
+    return required_config(EstimatorNodeParams,
+                           params_section(doc, None, where=str(p), required=True), label=str(p))

@@ -37,7 +37,8 @@ from scalf_gait_fsm.terrain_ahead import TerrainAhead, load_terrain_ahead_config
 from scalf_planner.leg_targets_msg import fill_leg_targets_msg, leg_targets_from_msg
 from scalf_planner.planner_core import PlannerCore, load_planner_config
 from scalf_estimator.contacts import ContactDebounce, contact_trust
-from scalf_estimator.estimator_config import load_estimator_config
+from scalf_estimator.estimator_config import (
+    EstimatorNodeParams, load_estimator_config, load_estimator_node_params)
 from scalf_estimator.estimator_core import EstimatorCore
 from scalf_estimator.torso_state_msg import fill_torso_state_msg
 from scalf_sim.profile import SimProfile, load_profile
@@ -45,7 +46,7 @@ from scalf_sim.sim_core import SimCore
 from scalf_vmc.bridge import FallResponse, StandSupervisor, torso_state_from_msg
 from scalf_vmc.gait_inputs import VmcGaitInputs
 from scalf_vmc.interfaces import TorsoTargets, VmcFootTargets
-from scalf_vmc.vmc_core import VmcCore, load_vmc_gains
+from scalf_vmc.vmc_core import VmcCore, VmcNodeParams, load_vmc_gains, load_vmc_node_params
 
 
 @dataclass
@@ -76,9 +77,14 @@ class InProcessHarness:
                  robot: RobotParams | None = None, control_rate: float = 500.0,
                  physics_rate: float = 1000.0, spawn: str = "stand", spawn_drop: float = 0.02,
                  imu_noise: dict | None = None, seed: int = 0,
-                 profile: str | SimProfile = "ideal", profile_file: str | None = None) -> None:
+                 profile: str | SimProfile = "ideal", profile_file: str | None = None,
+                 estimator_node_params: EstimatorNodeParams | None = None,
+                 vmc_node_params: VmcNodeParams | None = None) -> None:
         """profile: the sim profile, 'ideal', 'realistic' (the numbers of scalf_sim's
-        config/sim.yaml, or of `profile_file`, as the sim node loads them) or a SimProfile."""
+        config/sim.yaml, or of `profile_file`, as the sim node loads them) or a SimProfile.
+        estimator_node_params, vmc_node_params: the estimator's and the VMC node's own
+        parameters (contact debounce and trust; stand, crouch and stand-up); None: those of
+        their installed config files, as the nodes load them."""
         self.robot = robot or load_robot_params()
         self.dt = 1.0 / control_rate
         self.period_ns = int(round(1e9 / control_rate))
@@ -92,9 +98,12 @@ class InProcessHarness:
                            profile=load_profile(profile, profile_file))
         self.est = EstimatorCore(self.robot, load_estimator_config())
         self.vmc = VmcCore(self.robot, load_vmc_gains())
-        self.supervisor = StandSupervisor(self.robot)
-        self.fall = FallResponse(self.supervisor, 1.0)   # the VMC node's standup_time
-        self.debounce = ContactDebounce(3)
+        self.estimator_node_params = estimator_node_params or load_estimator_node_params()
+        self.vmc_node_params = vp = vmc_node_params or load_vmc_node_params()
+        self.supervisor = StandSupervisor(self.robot, vp.prestart_kp, vp.prestart_kd,
+                                          vp.fall_kp, vp.fall_kd)
+        self.fall = FallResponse(self.supervisor, vp.standup_time)
+        self.debounce = ContactDebounce(self.estimator_node_params.contact_debounce_ticks)
         self.tick_index = 0
         self.pushes: list[tuple[int, np.ndarray, float, np.ndarray]] = []
         self.torso_targets: TorsoTargets | None = None
@@ -139,8 +148,10 @@ class InProcessHarness:
         contacts = self.sim.foot_contacts()
         # dt exactly as the nodes compute it from stamps
         dt = self.period_ns * 1e-9 if self.tick_index else 1.0 / self.control_rate
-        contact = self.debounce.update(contacts.contact)  # node defaults: 3 ticks, 30-150 N
-        trust = contact_trust(contacts.force[:, 2], contact, 30.0, 150.0)
+        contact = self.debounce.update(contacts.contact)
+        ep = self.estimator_node_params
+        trust = contact_trust(contacts.force[:, 2], contact, ep.trust_force_low,
+                              ep.trust_force_high)
         out = self.est.update(t, dt, quat, gyro, acc, q, qd, contact, trust,
                               imu_stamp=t)
         # /torso_state as the estimator node fills it, read by each consumer's converter

@@ -136,3 +136,14 @@
       # [s], [-]; T = 0 turns it off.
       actuator_lead_time: 0.0
       actuator_lead_ratio: 0.2
+
+    # The node's own, not VmcGains (declared with their ranges in vmc_node.py; the in-process
+    # harness reads them here, VmcNodeParams): the joint PD hold before the estimator is
+    # ready (scalf_vmc.bridge.StandSupervisor), the fall behaviour's soft PD toward the
+    # crouch pose, and the joint PD stand-up ramp after a fall reset or a restart
+    # (FallResponse).
+    prestart_kp: 3000.0      # [N m/rad]
+    prestart_kd: 80.0        # [N m s/rad]
+    fall_kp: 300.0           # [N m/rad]
+    fall_kd: 150.0           # [N m s/rad]
+    standup_time: 1.0        # [s, sim]

@@ -25,7 +25,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from scalf_description.config_loader import config_from_mapping, params_section, read_params_file
+from scalf_description.config_loader import (
+    config_from_mapping, params_section, read_params_file, required_config)
 from scalf_description.kinematics import LegKinematics
 from scalf_description.params import RobotParams, package_config
 from scalf_vmc.interfaces import Attitude, TorsoEstimate, TorsoTargets, VmcFootTargets
@@ -48,8 +49,8 @@ from scalf_vmc.qp import (
 from scalf_vmc.wrench import TorsoFeedback, TorsoGains, virtual_wrench
 
 __all__ = [
-    "TorsoEstimate", "TorsoTargets", "VmcCore", "VmcFootTargets", "VmcGains", "VmcReport",
-    "load_vmc_gains", "vmc_gains_from_dict",
+    "TorsoEstimate", "TorsoTargets", "VmcCore", "VmcFootTargets", "VmcGains", "VmcNodeParams",
+    "VmcReport", "load_vmc_gains", "load_vmc_node_params", "vmc_gains_from_dict",
 ]
 
 _PACKAGE = "scalf_vmc"
@@ -139,6 +140,25 @@ def load_vmc_gains(path: str | Path | None = None) -> VmcGains:
     """Load VmcGains from a vmc.yaml parameter file (default: default_vmc_yaml())."""
     p, data = read_params_file(path, default_vmc_yaml, "VMC parameter file")
     return vmc_gains_from_dict(data, where=str(p))
+
+
+@dataclass(frozen=True)
+class VmcNodeParams:
+    """The VMC node's own parameters in config/vmc.yaml (beside `vmc:`): its
+    `scalf_vmc.bridge.StandSupervisor` and `FallResponse`."""
+
+    prestart_kp: float   # joint PD hold before the estimator is ready [N m/rad]
+    prestart_kd: float   # ... [N m s/rad]
+    fall_kp: float       # fall behaviour: soft joint PD toward the crouch pose [N m/rad]
+    fall_kd: float       # fall behaviour: joint damping [N m s/rad]
+    standup_time: float  # joint PD stand-up ramp from the current pose [s, sim]
+
+
+def load_vmc_node_params(path: str | Path | None = None) -> VmcNodeParams:
+    """The node's own parameters of a vmc.yaml parameter file (default: default_vmc_yaml())."""
+    p, data = read_params_file(path, default_vmc_yaml, "VMC parameter file")
+    return required_config(VmcNodeParams, params_section(data, ("/**", "/vmc"), where=str(p)),
+                           label=str(p))
 
 
 @dataclass

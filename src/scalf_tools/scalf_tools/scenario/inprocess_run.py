@@ -146,13 +146,12 @@ class EventPlayer:
 
 
 def build_harness(setup: InProcessSetup) -> Any:
-    """The harness with the scenario's core configs (the nodes' values, not the defaults)."""
-    from scalf_estimator.contacts import ContactDebounce
+    """The harness with the scenario's core configs and the estimator's and VMC's own
+    parameters (the nodes' values, not the defaults)."""
     from scalf_estimator.estimator_core import EstimatorCore
     from scalf_gait_fsm.gait_core import GaitFsm
     from scalf_planner.planner_core import PlannerCore
     from scalf_tools.inprocess import InProcessHarness
-    from scalf_vmc.bridge import StandSupervisor
     from scalf_vmc.vmc_core import VmcCore
 
     h = InProcessHarness(**setup.harness_kwargs)
@@ -160,8 +159,6 @@ def build_harness(setup: InProcessSetup) -> Any:
     h.vmc = VmcCore(h.robot, setup.vmc_gains)
     h.fsm = GaitFsm(setup.fsm_config)
     h.planner = PlannerCore(h.robot, setup.planner_config)
-    h.supervisor = StandSupervisor(h.robot, setup.prestart_kp, setup.prestart_kd)
-    h.debounce = ContactDebounce(setup.contact_debounce_ticks)
     # The FSM node steps from the first ready estimate with its initial request (none
     # received yet): the FSM and the planner are in the loop from the start.
     h.request = setup.fsm_config.initial_request

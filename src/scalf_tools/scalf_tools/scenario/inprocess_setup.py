@@ -14,13 +14,16 @@ world parameters renamed as `sim_node.py` does. A parameter the harness cannot h
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any
 
+from scalf_description.config_loader import required_config
+from scalf_estimator.estimator_config import EstimatorNodeParams
 from scalf_sim.profile import SECTION as PROFILE_SECTION, profile_from_params
 from scalf_tools.scenario.model import NODES, WORLD_PARAMS, Scenario
 from scalf_tools.scenario.params import declared_params, param_value
 from scalf_tools.scenario.validate import ScenarioError, where
+from scalf_vmc.vmc_core import VmcNodeParams
 
 # world -> {sim parameter: SimCore / mjcf world keyword}, as scalf_sim/sim_node.py passes them
 # (every one, with the node's value: the mjcf defaults differ, e.g. rough seed 0 vs 1).
@@ -46,8 +49,6 @@ FIXED: dict[str, dict[str, tuple[Any, str]]] = {
     "estimator": {"robot_params_file": ("", "the harness reads the installed robot.yaml"),
                   "use_gait_state": (False, "the harness does not feed the planned stance "
                                             "to the contact trust"),
-                  "trust_force_low": (30.0, "the harness's contact trust uses 30 N"),
-                  "trust_force_high": (150.0, "the harness's contact trust uses 150 N"),
                   "flag_min_load": (0.5, "the harness has no contact-flag fault check")},
     "vmc": {"robot_params_file": ("", "the harness reads the installed robot.yaml"),
             "lockstep_inputs": (True, "the harness always uses the tick k-1 gait inputs"),
@@ -69,19 +70,19 @@ NO_EFFECT: dict[str, dict[str, str]] = {
                   "swing_contact_trust": "used with use_gait_state only"},
     "vmc": dict.fromkeys(("input_timeout", "input_wait", "torso_state_wait", "start_settle",
                           "start_wait"), "inputs are never late in-process")
-    | {"base_frame": "frame id", "standup_time": "the VMC never joins a running graph "
-       "in-process", "test_qp_fail_at": "used with test_qp_fail_ticks only"},
+    | {"base_frame": "frame id", "test_qp_fail_at": "used with test_qp_fail_ticks only"},
     "planner": {}, "gait_fsm": {},
 }
-# Node-level parameters (not core config keys) that the harness takes.
+# Node-level parameters (not core config keys) that the harness takes; the estimator's and
+# the VMC's own: InProcessHarness(estimator_node_params=..., vmc_node_params=...).
 SIM_TAKEN = frozenset({"world", "control_rate", "physics_rate", "spawn", "spawn_drop", "seed",
                        "profile",
                        "disturbance_duration", "disturbance_max_force",
                        "disturbance_max_torque", "disturbance_max_pending", *IMU_NOISE,
                        *(n for w in WORLD_KWARGS.values() for n in w)})
-NODE_TAKEN = {"estimator": {"control_rate", "contact_debounce_ticks"},
+NODE_TAKEN = {"estimator": {"control_rate", *(f.name for f in fields(EstimatorNodeParams))},
               "gait_fsm": {"control_rate"}, "planner": set(),
-              "vmc": {"control_rate", "prestart_kp", "prestart_kd"}}
+              "vmc": {"control_rate", *(f.name for f in fields(VmcNodeParams))}}
 
 
 class InProcessUnsupported(ScenarioError):
@@ -97,9 +98,6 @@ class InProcessSetup:
     planner_config: Any                                 # PlannerConfig
     estimator_config: Any                               # EstimatorConfig
     vmc_gains: Any                                      # VmcGains
-    contact_debounce_ticks: int
-    prestart_kp: float
-    prestart_kd: float
     push_duration: float                                # the sim's disturbance_duration [s]
     push_limits: tuple[float, float, int]               # max force [N], torque [N m], pending
     ignored: dict[str, str] = field(default_factory=dict)   # "node.name" -> why
@@ -187,6 +185,15 @@ def _vmc_gains(set_keys: dict[str, str], vals: dict[str, Any], src: str) -> Any:
         raise ScenarioError(f"{src}: the VMC rejects its parameters: {exc}") from None
 
 
+def _node_params(cls: type, node: str, vals: dict[str, Any], src: str) -> Any:
+    """A node's own parameters the harness takes (EstimatorNodeParams, VmcNodeParams), with
+    the node's values."""
+    try:
+        return required_config(cls, vals, label=f"{node} parameters")
+    except ValueError as exc:
+        raise ScenarioError(f"{src}: {exc}") from None
+
+
 def build_setup(sc: Scenario, seed: int | None = None,
                 overrides: dict[str, dict[str, Any]] | None = None) -> InProcessSetup:
     """The harness arguments and core configs of a scenario; `seed` replaces the sim's
@@ -238,7 +245,10 @@ def build_setup(sc: Scenario, seed: int | None = None,
               "control_rate": rate, "physics_rate": float(s["physics_rate"]),
               "spawn": s["spawn"], "spawn_drop": float(s["spawn_drop"]),
               "imu_noise": {kw: float(s[name]) for name, kw in IMU_NOISE.items()},
-              "seed": int(s["seed"] if seed is None else seed)}
+              "seed": int(s["seed"] if seed is None else seed),
+              "estimator_node_params": _node_params(EstimatorNodeParams, "estimator",
+                                                    vals["estimator"], src),
+              "vmc_node_params": _node_params(VmcNodeParams, "VMC", vals["vmc"], src)}
     return InProcessSetup(
         harness_kwargs=kwargs,
         fsm_config=_core_config("gait FSM", GaitFsmConfig, load_gait_fsm_config(),
@@ -248,9 +258,6 @@ def build_setup(sc: Scenario, seed: int | None = None,
         estimator_config=_core_config("estimator", EstimatorConfig, load_estimator_config(),
                                       keys["estimator"], vals["estimator"], src),
         vmc_gains=_vmc_gains(keys["vmc"], vals["vmc"], src),
-        contact_debounce_ticks=int(vals["estimator"]["contact_debounce_ticks"]),
-        prestart_kp=float(vals["vmc"]["prestart_kp"]),
-        prestart_kd=float(vals["vmc"]["prestart_kd"]),
         push_duration=float(s["disturbance_duration"]),
         push_limits=(float(s["disturbance_max_force"]), float(s["disturbance_max_torque"]),
                      int(s["disturbance_max_pending"])),
