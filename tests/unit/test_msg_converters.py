@@ -109,7 +109,7 @@ def test_torso_state_from_the_estimate_to_each_reader() -> None:
     from scalf_estimator.torso_state_msg import fill_torso_state_msg
     from scalf_gait_fsm.odom_state_msg import odom_state_from_msg
     from scalf_gait_fsm.terrain_ahead import TerrainReading
-    from scalf_vmc.bridge import torso_state_from_msg
+    from scalf_vmc.bridge import torso_estimate_from_msg
 
     rng = np.random.default_rng(5)
     q = rng.normal(size=4)
@@ -129,7 +129,7 @@ def test_torso_state_from_the_estimate_to_each_reader() -> None:
     assert (odom.terrain_inclination, odom.terrain_ahead_known, odom.feet_body,
             odom.height_above_ground) == (0.1, True, "feet", 0.79)
     assert odom_state_from_msg(m).terrain_inclination is None
-    st = torso_state_from_msg(m)
+    st = torso_estimate_from_msg(m)
     np.testing.assert_array_equal(st.quat_wxyz, q)
     np.testing.assert_array_equal(st.position, out.position)
     np.testing.assert_array_equal(st.ang_vel_body, out.angular_velocity_body)

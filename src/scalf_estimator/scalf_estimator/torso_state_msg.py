@@ -1,7 +1,7 @@
 """The converter of the estimate into scalf_msgs/TorsoState (no rclpy). The estimator node
 fills its /torso_state with `fill_torso_state_msg`; the in-process harness fills the same
 message from the same EstimatorOutput, and the consumers read it with their converters
-(`scalf_gait_fsm.odom_state_msg`, `scalf_vmc.bridge.torso_state_from_msg`), so the FSM, the
+(`scalf_gait_fsm.odom_state_msg`, `scalf_vmc.bridge.torso_estimate_from_msg`), so the FSM, the
 planner and the VMC see there what they see over ROS."""
 from __future__ import annotations
 

@@ -43,7 +43,7 @@ from scalf_estimator.estimator_core import EstimatorCore
 from scalf_estimator.torso_state_msg import fill_torso_state_msg
 from scalf_sim.profile import SimProfile, load_profile
 from scalf_sim.sim_core import SimCore
-from scalf_vmc.bridge import FallResponse, StandSupervisor, torso_state_from_msg
+from scalf_vmc.bridge import FallResponse, StandSupervisor, torso_estimate_from_msg
 from scalf_vmc.gait_inputs import VmcGaitInputs
 from scalf_vmc.interfaces import TorsoTargets, VmcFootTargets
 from scalf_vmc.vmc_core import VmcCore, VmcNodeParams, load_vmc_gains, load_vmc_node_params
@@ -162,7 +162,7 @@ class InProcessHarness:
         if self.fall.active:
             tau = self.supervisor.crouch(q, qd)
         elif out.ready and not self.supervisor.ramping:
-            state = torso_state_from_msg(ts)
+            state = torso_estimate_from_msg(ts)
             stance, legs, torso = self._vmc_gait_inputs()
             tau, rep = self.vmc.compute(state, q, qd, stance, legs, torso, dt)
         else:

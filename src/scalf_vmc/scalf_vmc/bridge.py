@@ -27,10 +27,10 @@ def quat_to_matrix(q_wxyz: np.ndarray) -> np.ndarray:
     ])
 
 
-def torso_state_from_estimate(position: np.ndarray, quat_wxyz: np.ndarray,
-                              vel_body: np.ndarray, ang_vel_body: np.ndarray,
-                              height_above_ground: float,
-                              terrain_pitch: float = 0.0) -> TorsoEstimate:
+def torso_estimate_from_fields(position: np.ndarray, quat_wxyz: np.ndarray,
+                               vel_body: np.ndarray, ang_vel_body: np.ndarray,
+                               height_above_ground: float,
+                               terrain_pitch: float = 0.0) -> TorsoEstimate:
     """VMC input from what /odom (twist in base_link) and /torso_state carry."""
     q = np.asarray(quat_wxyz, dtype=float)
     r = quat_to_matrix(q)
@@ -42,10 +42,10 @@ def torso_state_from_estimate(position: np.ndarray, quat_wxyz: np.ndarray,
                          terrain_pitch=tp if math.isfinite(tp) else 0.0)
 
 
-def torso_state_from_msg(ts: Any) -> TorsoEstimate:
+def torso_estimate_from_msg(ts: Any) -> TorsoEstimate:
     """VMC input from a scalf_msgs/TorsoState (the node's and the in-process harness's)."""
     o, v = ts.orientation, ts.velocity_body
-    return torso_state_from_estimate(
+    return torso_estimate_from_fields(
         np.array(ts.position, dtype=float), np.array([o[3], o[0], o[1], o[2]], dtype=float),
         np.array([v.x, v.y, v.z]), np.array(ts.angular_velocity, dtype=float),
         ts.height_above_ground, ts.terrain_pitch)

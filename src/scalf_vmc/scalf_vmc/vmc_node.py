@@ -63,7 +63,7 @@ from scalf_description.ros_params import (
 from scalf_gait_fsm.gait_state_msg import gait_state_from_msg
 from scalf_msgs.msg import ForceDistribution, GaitState, LegTargets as LegTargetsMsg, TorsoState
 from scalf_planner.leg_targets_msg import leg_targets_from_msg
-from scalf_vmc.bridge import FallResponse, StandSupervisor, torso_state_from_msg
+from scalf_vmc.bridge import FallResponse, StandSupervisor, torso_estimate_from_msg
 from scalf_vmc.gait_inputs import ALL_STANCE, VmcGaitInputs
 from scalf_vmc.interfaces import TorsoTargets, VmcFootTargets, rp_matrix
 from scalf_vmc.vmc_core import VmcCore, vmc_gains_from_dict
@@ -493,7 +493,7 @@ class VmcNode(Node):
         elif not ts.ready or self.supervisor.ramping:
             tau = self.supervisor.hold(q, qd, dt)
         else:
-            state = torso_state_from_msg(ts)
+            state = torso_estimate_from_msg(ts)
             ramps = None
             try:
                 stance, legs, torso = self._gait_view(ns)
