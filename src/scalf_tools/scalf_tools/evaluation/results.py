@@ -7,7 +7,10 @@ For every paper scenario (PAPER_SCENARIOS, in this order) it reads
 plots to `docs/results/<name>/` and writes one table row per check: the paper's figure, our
 goal (the check's limit), the measured value, pass/fail and the margin. Notes on why a goal
 is missed come from `docs/results_notes.yaml` ({scenario: text}), written by hand after
-looking at the runs; scenarios without a report are listed as not run.
+looking at the runs; scenarios without a report are listed as not run. With `--realistic DIR`
+it also reads `DIR/<name>/inprocess.json` (`python -m scalf_tools.scenario.inprocess_run
+scenarios/<name>.yaml --profile realistic --seed 0 1 2 --out DIR/<name>`) and shows each
+check over those seeds beside the ROS run's value.
 """
 
 from __future__ import annotations
@@ -54,8 +57,59 @@ def _cell(text: Any) -> str:
     return str(text).replace("|", "\\|").replace("\n", " ")
 
 
-def build(root: Path, reports: Path, doc: Path) -> tuple[str, int]:
-    """Write the results document; return (text, number of failed scenarios)."""
+def _seed_runs(realistic: Path | None, name: str) -> list[dict[str, Any]] | None:
+    """The in-process runs of `name` under `realistic` (None: not given or not run)."""
+    path = realistic / name / "inprocess.json" if realistic is not None else None
+    if path is None or not path.exists():
+        return None
+    return json.loads(path.read_text(encoding="utf-8")).get("runs", [])
+
+
+def _over_seeds(runs: list[dict[str, Any]], check: str) -> str:
+    """'v0 / v1 / v2 (k/n pass)' of one check over the seeds' runs."""
+    vals, ok = [], 0
+    for r in runs:
+        c = next((c for c in r.get("checks", []) if c["name"] == check), None)
+        if c is None:
+            vals.append("-")
+            continue
+        vals.append(format_value(c["value"], c.get("unit", "")) if c["value"] is not None
+                    else "n/a")
+        ok += bool(c["passed"])
+    return f"{' / '.join(vals)} ({ok}/{len(runs)} pass)"
+
+
+def _seed_table(runs: list[dict[str, Any]], checks: list[dict[str, Any]]) -> list[str]:
+    """The section's table of the realistic profile: one row per check, one column per
+    seed, and how many seeds passed."""
+    seeds = [r.get("seed") for r in runs]
+    out = ["", f"Realistic profile, in-process harness, seeds {' '.join(map(str, seeds))} "
+           "(sensor noise and delay, actuator lag, payload, CoM offset and ground friction "
+           "drawn per seed; docs/sim_profiles.md):", "",
+           "| check | goal | " + " | ".join(f"seed {s}" for s in seeds) + " | passed |",
+           "|---|---|" + "---|" * len(seeds) + "---|"]
+    for c in checks:
+        cells, ok = [], 0
+        for r in runs:
+            rc = next((x for x in r.get("checks", []) if x["name"] == c["name"]), None)
+            cells.append("-" if rc is None else
+                         format_value(rc["value"], rc.get("unit", "")) + (
+                             "" if rc["passed"] else " **FAIL**"))
+            ok += bool(rc and rc["passed"])
+        out.append(f"| {_cell(c['name'])} | {_cell(_goal(c))} | "
+                   + " | ".join(_cell(x) for x in cells) + f" | {ok}/{len(runs)} |")
+    errors = [f"seed {r.get('seed')}: {r['run']['error']}" for r in runs
+              if r.get("run", {}).get("error")]
+    if errors:
+        out += ["", "Run errors: " + "; ".join(errors)]
+    return out
+
+
+def build(root: Path, reports: Path, doc: Path,
+          realistic: Path | None = None) -> tuple[str, int]:
+    """Write the results document; return (text, number of failed scenarios). `realistic`:
+    the folder of the in-process runs with the realistic profile (a column and a table per
+    scenario), if given."""
     import yaml
 
     notes_file = root / "docs" / "results_notes.yaml"
@@ -69,16 +123,24 @@ def build(root: Path, reports: Path, doc: Path) -> tuple[str, int]:
              "`docs/results_notes.yaml`). Every scenario is a file in `scenarios/`, run with "
              "`scripts/run_scenario.sh scenarios/<name>.yaml --out DIR` on the full ROS graph "
              "in lockstep (docs/scenarios.md defines every check). \"Paper\" is Chen et al. "
-             "2019's figure, \"goal\" our limit (to beat the paper), \"measured\" this run.",
-             "", "| scenario | paper | check | paper's figure | goal | measured | result |",
-             "|---|---|---|---|---|---|---|"]
+             "2019's figure, \"goal\" our limit (to beat the paper), \"measured\" this run "
+             "(the scenario's own profile, `ideal` unless it names one)"
+             + (", \"realistic\" the same check in the in-process harness with the "
+                "`realistic` sensor and actuator profile, one value per seed "
+                f"(`{_rel(realistic, root)}/<scenario>/inprocess.json`)."
+                if realistic is not None else "."),
+             "", "| scenario | paper | check | paper's figure | goal | measured | result |"
+             + (" realistic (in-process, per seed) |" if realistic is not None else ""),
+             "|---|---|---|---|---|---|---|" + ("---|" if realistic is not None else "")]
     sections = []
     failed = 0
     summary = []
     for name in PAPER_SCENARIOS:
         rep_path = reports / name / "report.json"
+        seed_runs = _seed_runs(realistic, name)
         if not rep_path.exists():
-            lines.append(f"| {name} | | (not run) | | | | NOT RUN |")
+            lines.append(f"| {name} | | (not run) | | | | NOT RUN |"
+                         + (" |" if realistic is not None else ""))
             summary.append((name, "not run"))
             failed += 1
             continue
@@ -104,7 +166,10 @@ def build(root: Path, reports: Path, doc: Path) -> tuple[str, int]:
             lines.append(f"| [{name}](#{name}) | {sec} | {_cell(c['name'])} "
                          f"| {_cell(_fmt(c.get('paper'), c))} | {_cell(_goal(c))} | "
                          f"{_cell(format_value(c['value'], c.get('unit', '')))} | "
-                         f"{'PASS' if c['passed'] else '**FAIL**'} |")
+                         f"{'PASS' if c['passed'] else '**FAIL**'} |"
+                         + ("" if realistic is None else
+                            f" {_cell(_over_seeds(seed_runs, c['name']))} |" if seed_runs
+                            else " not run |"))
         run = rep.get("run", {})
         sec_lines = [f"## {name}", "", f"**{'PASS' if ok else 'FAIL'}**. "
                      f"{sc.get('description', '')}", "",
@@ -134,6 +199,8 @@ def build(root: Path, reports: Path, doc: Path) -> tuple[str, int]:
                     det.append(f"- `{c['name']}` {k}: " + "; ".join(
                         ", ".join(f"{a} {_short(b)}" for a, b in row.items())
                         for row in c["details"][k][:12]))
+        if seed_runs:
+            sec_lines += _seed_table(seed_runs, checks)
         if det:
             sec_lines += ["", "Details:", ""] + det
         if run.get("error"):
@@ -176,10 +243,14 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--reports", default="out/scenarios",
                     help="folder with <scenario>/report.json (default out/scenarios)")
     ap.add_argument("--doc", default="docs/results.md", help="document to write")
+    ap.add_argument("--realistic", default=None,
+                    help="folder with <scenario>/inprocess.json of the realistic profile's "
+                         "in-process runs (a column per check, a table per scenario)")
     args = ap.parse_args(argv)
     root = Path(args.root)
     doc = Path(args.doc)
-    _, failed = build(root, Path(args.reports), doc)
+    _, failed = build(root, Path(args.reports), doc,
+                      Path(args.realistic) if args.realistic else None)
     print(f"results: wrote {doc} ({failed} scenario(s) failed or not run)")
     sys.exit(0)
 
