@@ -21,6 +21,8 @@ from scalf_estimator.estimator_config import (
 from scalf_gait_fsm.gait_config import GaitFsmConfig, load_gait_fsm_config
 from scalf_gait_fsm.terrain_ahead import TerrainAheadConfig, load_terrain_ahead_config
 from scalf_planner.planner_core import PlannerConfig, load_planner_config
+from scalf_sim import profile as sim_profile
+from scalf_sim.sim_params import load_sim_node_params
 from scalf_vmc.vmc_core import (
     VmcGains, default_vmc_yaml, load_vmc_gains, load_vmc_node_params, vmc_gains_from_dict)
 
@@ -228,12 +230,13 @@ def test_every_loader_reads_the_params_file_layout(tmp_path: Path) -> None:
 
 
 def test_the_nodes_own_parameters_are_read_from_their_files(tmp_path: Path) -> None:
-    """EstimatorNodeParams and VmcNodeParams from a copy of the package's file changed in
-    one value; a missing one is named."""
+    """EstimatorNodeParams, VmcNodeParams and SimNodeParams from a copy of the package's file
+    changed in one value; a missing one is named."""
     for rel, load, key, value in (
             ("scalf_estimator/config/estimator.yaml", load_estimator_node_params,
              "trust_force_low", 40.0),
-            ("scalf_vmc/config/vmc.yaml", load_vmc_node_params, "standup_time", 0.5)):
+            ("scalf_vmc/config/vmc.yaml", load_vmc_node_params, "standup_time", 0.5),
+            ("scalf_sim/config/sim.yaml", load_sim_node_params, "spawn_drop", 0.05)):
         doc = yaml.safe_load((SRC / rel).read_text())
         doc["/**"]["ros__parameters"][key] = value
         path = tmp_path / Path(rel).name
@@ -246,18 +249,21 @@ def test_the_nodes_own_parameters_are_read_from_their_files(tmp_path: Path) -> N
 
 
 def test_the_nodes_own_parameters_in_their_files_are_what_the_nodes_declare() -> None:
-    """The estimator's and the VMC's own parameters in the installed files equal the nodes'
-    declared defaults, in value and type (a double parameter given 30 is refused by ROS)."""
+    """The estimator's and the VMC's own parameters and the sim's that the harness takes, in
+    the installed files, equal the nodes' declared defaults, in value and type (a double
+    parameter given 30 is refused by ROS)."""
     import dataclasses
 
     pytest.importorskip("rclpy")
     from scalf_estimator import estimator_node
+    from scalf_sim import sim_node
     from scalf_vmc import vmc_node
 
-    for node, params, file in ((estimator_node, load_estimator_node_params(),
-                                default_config_path()),
-                               (vmc_node, load_vmc_node_params(), default_vmc_yaml())):
-        declared = {p.name: p.default for p in node.NODE_PARAMS}
+    for declared_params, params, file in (
+            (estimator_node.NODE_PARAMS, load_estimator_node_params(), default_config_path()),
+            (vmc_node.NODE_PARAMS, load_vmc_node_params(), default_vmc_yaml()),
+            (sim_node.PARAMS, load_sim_node_params(), sim_profile.default_config_path())):
+        declared = {p.name: p.default for p in declared_params}
         raw = params_section(read_params_file(file, lambda: file)[1])
         for f in dataclasses.fields(params):
             want = declared[f.name]

@@ -163,6 +163,57 @@ def test_the_harness_takes_the_nodes_own_parameters_from_their_files(
     assert _applied(InProcessHarness(), monkeypatch) == changed
 
 
+def _sim_applied(h: Any) -> tuple:
+    """The harness's control rate and its SimCore's periods, spawn and IMU noise."""
+    s = h.sim
+    return h.control_rate, s.control_dt, s.physics_dt, s.spawn, s.spawn_drop, s.imu_noise
+
+
+def _sim_wanted(v: dict[str, Any]) -> tuple:
+    """_sim_applied of the sim.yaml values `v`, as sim_node.py passes them to SimCore."""
+    from scalf_sim.readings import ImuNoise
+
+    noise = ImuNoise(gyro_std=v["imu_gyro_noise"], accel_std=v["imu_accel_noise"],
+                     quat_std=v["imu_orientation_noise"], gyro_bias=(v["imu_gyro_bias"],) * 3,
+                     accel_bias=(v["imu_accel_bias"],) * 3)
+    return (v["control_rate"], 1.0 / v["control_rate"], 1.0 / v["physics_rate"], v["spawn"],
+            v["spawn_drop"], noise)
+
+
+def test_the_harness_takes_the_sims_defaults_from_its_file(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The default harness has the rates, spawn and IMU noise of the installed
+    config/sim.yaml, the file the sim node loads; a changed copy changes them, and explicit
+    arguments still win."""
+    import yaml
+
+    from scalf_description.config_loader import params_section, read_params_file
+    from scalf_sim import profile
+    from scalf_tools.inprocess import InProcessHarness
+
+    f = profile.default_config_path()
+    in_file = dict(params_section(read_params_file(f, lambda: f)[1]))
+    assert _sim_applied(InProcessHarness()) == _sim_wanted(in_file)
+    changed = {"control_rate": 250.0, "physics_rate": 2000.0, "spawn": "crouch",
+               "spawn_drop": 0.05, "imu_gyro_noise": 0.01, "imu_accel_noise": 0.02,
+               "imu_gyro_bias": 0.001, "imu_accel_bias": -0.003,
+               "imu_orientation_noise": 0.002}
+    assert all(changed[k] != in_file[k] for k in changed)
+    doc = yaml.safe_load(f.read_text(encoding="utf-8"))
+    doc["/**"]["ros__parameters"].update(changed)
+    (tmp_path / f.name).write_text(yaml.safe_dump(doc), encoding="utf-8")
+    monkeypatch.setattr(profile, "default_config_path", lambda: tmp_path / f.name)
+    h = InProcessHarness()
+    assert _sim_applied(h) == _sim_wanted({**in_file, **changed})
+    assert h.period_ns == 4_000_000
+    h = InProcessHarness(control_rate=500.0, physics_rate=1000.0, spawn="stand",
+                         spawn_drop=0.02, imu_noise={"gyro_std": 0.0, "gyro_bias": 0.0})
+    assert _sim_applied(h) == _sim_wanted({**in_file, **changed, "control_rate": 500.0,
+                                           "physics_rate": 1000.0, "spawn": "stand",
+                                           "spawn_drop": 0.02, "imu_gyro_noise": 0.0,
+                                           "imu_gyro_bias": 0.0})
+
+
 def test_a_scenario_sets_the_nodes_own_parameters_of_the_harness(monkeypatch) -> None:
     """trust_force_low / high and the VMC's crouch and stand-up from a scenario reach the
     harness, neither refused nor ignored."""

@@ -18,8 +18,11 @@
     disturbance_max_pending: 1000   # [-] pushes queued for later stamps; more are rejected
     imu_gyro_noise: 0.0      # [rad/s] std
     imu_accel_noise: 0.0     # [m/s^2] std
+    imu_gyro_bias: 0.0       # [rad/s] constant bias, each axis
+    imu_accel_bias: 0.0      # [m/s^2] constant bias, each axis
     imu_orientation_noise: 0.0  # [rad] std
     spawn: stand             # stand | crouch
+    spawn_drop: 0.02         # [m] feet above the ground at spawn: a short drop onto the legs
     # ideal (MuJoCo's true readings, torques applied at once) | realistic (the models of
     # scalf_sim.sensor_models / actuator_model / model_mismatch with the numbers below;
     # docs/sim_profiles.md). The imu_* noise above applies to ideal only.

@@ -43,6 +43,7 @@ from scalf_estimator.estimator_core import EstimatorCore
 from scalf_estimator.torso_state_msg import fill_torso_state_msg
 from scalf_sim.profile import SimProfile, load_profile
 from scalf_sim.sim_core import SimCore
+from scalf_sim.sim_params import load_sim_node_params
 from scalf_vmc.bridge import FallResponse, StandSupervisor, torso_estimate_from_msg
 from scalf_vmc.gait_inputs import VmcGaitInputs
 from scalf_vmc.interfaces import TorsoTargets, VmcFootTargets
@@ -74,23 +75,30 @@ class InProcessHarness:
     """SimCore + EstimatorCore + VmcCore (+ gait FSM and planner when given)."""
 
     def __init__(self, world: str = "flat", world_params: dict | None = None,
-                 robot: RobotParams | None = None, control_rate: float = 500.0,
-                 physics_rate: float = 1000.0, spawn: str = "stand", spawn_drop: float = 0.02,
-                 imu_noise: dict | None = None, seed: int = 0,
+                 robot: RobotParams | None = None, control_rate: float | None = None,
+                 physics_rate: float | None = None, spawn: str | None = None,
+                 spawn_drop: float | None = None, imu_noise: dict | None = None, seed: int = 0,
                  profile: str | SimProfile = "ideal", profile_file: str | None = None,
                  estimator_node_params: EstimatorNodeParams | None = None,
                  vmc_node_params: VmcNodeParams | None = None) -> None:
-        """profile: the sim profile, 'ideal', 'realistic' (the numbers of scalf_sim's
+        """control_rate, physics_rate, spawn, spawn_drop: None: the values of scalf_sim's
+        installed config/sim.yaml, as the sim node loads them; imu_noise: SimCore's keys
+        (gyro_std, ...), each replacing that file's value.
+        profile: the sim profile, 'ideal', 'realistic' (the numbers of scalf_sim's
         config/sim.yaml, or of `profile_file`, as the sim node loads them) or a SimProfile.
         estimator_node_params, vmc_node_params: the estimator's and the VMC node's own
         parameters (contact debounce and trust; stand, crouch and stand-up); None: those of
         their installed config files, as the nodes load them."""
+        sp = load_sim_node_params()
+        control_rate = sp.control_rate if control_rate is None else control_rate
+        physics_rate = sp.physics_rate if physics_rate is None else physics_rate
+        spawn = sp.spawn if spawn is None else spawn
+        spawn_drop = sp.spawn_drop if spawn_drop is None else spawn_drop
         self.robot = robot or load_robot_params()
         self.dt = 1.0 / control_rate
         self.period_ns = int(round(1e9 / control_rate))
         self.control_rate = control_rate
-        noise = {"gyro_std": 0.0, "accel_std": 0.0, "gyro_bias": 0.0, "accel_bias": 0.0,
-                 "quat_std": 0.0}  # the sim node's defaults
+        noise = sp.imu_noise()
         noise.update(imu_noise or {})
         self.sim = SimCore(world, world_params or {}, self.robot, physics_dt=1.0 / physics_rate,
                            control_dt=1.0 / control_rate, imu_noise=noise, seed=seed,

@@ -20,6 +20,7 @@ from typing import Any
 from scalf_description.config_loader import required_config
 from scalf_estimator.estimator_config import EstimatorNodeParams
 from scalf_sim.profile import SECTION as PROFILE_SECTION, profile_from_params
+from scalf_sim.sim_params import IMU_NOISE_PARAMS
 from scalf_tools.scenario.model import NODES, WORLD_PARAMS, Scenario
 from scalf_tools.scenario.params import declared_params, param_value
 from scalf_tools.scenario.validate import ScenarioError, where
@@ -35,10 +36,6 @@ WORLD_KWARGS: dict[str, dict[str, str]] = {
     "pendulum": {"pendulum_mass": "pendulum_mass", "pendulum_height": "pivot_height",
                  "pendulum_x": "pivot_x"},
 }
-# sim parameter -> key of the harness's imu_noise (SimCore ImuNoise), as sim_node.py
-IMU_NOISE = {"imu_gyro_noise": "gyro_std", "imu_accel_noise": "accel_std",
-             "imu_gyro_bias": "gyro_bias", "imu_accel_bias": "accel_bias",
-             "imu_orientation_noise": "quat_std"}
 # Parameters whose value the harness fixes: node -> {name: (harness value, why)}
 FIXED: dict[str, dict[str, tuple[Any, str]]] = {
     "sim": {"mode": ("lockstep", "the harness runs in lockstep"),
@@ -78,7 +75,7 @@ NO_EFFECT: dict[str, dict[str, str]] = {
 SIM_TAKEN = frozenset({"world", "control_rate", "physics_rate", "spawn", "spawn_drop", "seed",
                        "profile",
                        "disturbance_duration", "disturbance_max_force",
-                       "disturbance_max_torque", "disturbance_max_pending", *IMU_NOISE,
+                       "disturbance_max_torque", "disturbance_max_pending", *IMU_NOISE_PARAMS,
                        *(n for w in WORLD_KWARGS.values() for n in w)})
 NODE_TAKEN = {"estimator": {"control_rate", *(f.name for f in fields(EstimatorNodeParams))},
               "gait_fsm": {"control_rate"}, "planner": set(),
@@ -244,7 +241,7 @@ def build_setup(sc: Scenario, seed: int | None = None,
               "profile": profile_from_params(s),
               "control_rate": rate, "physics_rate": float(s["physics_rate"]),
               "spawn": s["spawn"], "spawn_drop": float(s["spawn_drop"]),
-              "imu_noise": {kw: float(s[name]) for name, kw in IMU_NOISE.items()},
+              "imu_noise": {kw: float(s[name]) for name, kw in IMU_NOISE_PARAMS.items()},
               "seed": int(s["seed"] if seed is None else seed),
               "estimator_node_params": _node_params(EstimatorNodeParams, "estimator",
                                                     vals["estimator"], src),
