@@ -29,6 +29,13 @@ class Run:
         self.h = build_harness(build_setup(sc))
         self.logs: list[Any] = []
 
+    def start(self, request: str, vx: float = 0.0, until: float = 0.5) -> None:
+        """Stand until 0.5 s, then request `request` at vx; run until `until`."""
+        self.until(0.5)
+        self.h.request = request
+        self.h.cmd_vel = (vx, 0.0, 0.0)
+        self.until(until)
+
     def clock(self) -> float:
         return self.logs[-1].t if self.logs else 0.0
 
@@ -64,9 +71,7 @@ def _no_fall(w: dict[str, np.ndarray]) -> None:
 def test_trot_in_place_20s() -> None:
     """1.5 Hz trot in place for 20 s: height within +-3 cm, roll/pitch within +-3 deg."""
     r = Run()
-    r.until(0.5)
-    r.h.request = "trot"
-    r.until(21.5)
+    r.start("trot", until=21.5)
     assert r.logs[-1].extra["gait"].gait == Gait.TROT
     w = r.window(1.5, 21.5)
     dz = np.abs(w["pos"][:, 2] - 0.81).max()
@@ -82,8 +87,7 @@ def test_trot_in_place_20s() -> None:
 def test_trot_lateral_yaw_and_reverse() -> None:
     """Lateral 0.3 m/s and yaw 0.3 rad/s within 15 %; reverse -0.5 m/s within 10 %."""
     r = Run()
-    r.until(0.5)
-    r.h.request = "trot"
+    r.start("trot")
     out = {}
     t = 1.0
     for name, cmd in (("lateral", (0.0, 0.3, 0.0)), ("yaw", (0.0, 0.0, 0.3)),
@@ -111,10 +115,7 @@ def test_trot_lateral_yaw_and_reverse() -> None:
 def test_ten_manual_round_trips() -> None:
     """Trot -> flying trot -> trot on manual requests, 10 times, without a fall."""
     r = Run()
-    r.until(0.5)
-    r.h.request = "trot"
-    r.h.cmd_vel = (1.0, 0.0, 0.0)
-    r.until(4.0)
+    r.start("trot", 1.0, until=4.0)
     switches = []
     for i in range(10):
         for want, req in ((Gait.FLYING_TROT, "flying_trot"), (Gait.TROT, "trot")):
@@ -135,8 +136,7 @@ def test_ten_manual_round_trips() -> None:
 def test_auto_mode_speed_ramp_up_and_down() -> None:
     """AUTO under a ramp 0 -> 3.2 -> 0 m/s switches up and back down, with reasons."""
     r = Run()
-    r.until(0.5)
-    r.h.request = "auto"
+    r.start("auto")
     t = 1.0
     for v in np.arange(0.25, 3.21, 0.25).tolist() + [3.2] * 4 + \
             np.arange(3.0, -0.01, -0.25).tolist():
@@ -160,10 +160,7 @@ def test_auto_mode_speed_ramp_up_and_down() -> None:
 def test_auto_mode_push_falls_back_to_trot() -> None:
     """A lateral push in AUTO flying trot makes the FSM fall back to trot, citing attitude."""
     r = Run()
-    r.until(0.5)
-    r.h.request = "auto"
-    r.h.cmd_vel = (1.0, 0.0, 0.0)
-    r.until(4.0)
+    r.start("auto", 1.0, until=4.0)
     r.h.cmd_vel = (2.5, 0.0, 0.0)
     r.until_gait(Gait.FLYING_TROT, 120.0)
     t = r.clock() + 3.0
@@ -185,10 +182,7 @@ def test_auto_mode_push_falls_back_to_trot() -> None:
 def test_early_touchdown_on_a_block() -> None:
     """A foot meeting a raised block during swing switches that leg to stance early."""
     r = Run("block")
-    r.until(0.5)
-    r.h.request = "trot"
-    r.h.cmd_vel = (0.3, 0.0, 0.0)
-    r.until(6.0)
+    r.start("trot", 0.3, until=6.0)
     states = r.gaits()
     early = []
     for prev, cur in zip(states, states[1:]):
