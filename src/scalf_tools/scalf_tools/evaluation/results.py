@@ -65,8 +65,13 @@ def _seed_runs(realistic: Path | None, name: str) -> list[dict[str, Any]] | None
     return json.loads(path.read_text(encoding="utf-8")).get("runs", [])
 
 
+def _seeds_passed(runs: list[dict[str, Any]]) -> str:
+    """'k/n': the seeds whose whole run passed (every check, no run error)."""
+    return f"{sum(bool(r.get('passed')) for r in runs)}/{len(runs)}"
+
+
 def _over_seeds(runs: list[dict[str, Any]], check: str) -> str:
-    """'v0 / v1 / v2 (k/n pass)' of one check over the seeds' runs."""
+    """'v0 / v1 / v2 (k/n pass; scenario j/n)' of one check over the seeds' runs."""
     vals, ok = [], 0
     for r in runs:
         c = next((c for c in r.get("checks", []) if c["name"] == check), None)
@@ -76,14 +81,15 @@ def _over_seeds(runs: list[dict[str, Any]], check: str) -> str:
         vals.append(format_value(c["value"], c.get("unit", "")) if c["value"] is not None
                     else "n/a")
         ok += bool(c["passed"])
-    return f"{' / '.join(vals)} ({ok}/{len(runs)} pass)"
+    return f"{' / '.join(vals)} ({ok}/{len(runs)} pass; scenario {_seeds_passed(runs)})"
 
 
 def _seed_table(runs: list[dict[str, Any]], checks: list[dict[str, Any]]) -> list[str]:
     """The section's table of the realistic profile: one row per check, one column per
     seed, and how many seeds passed."""
     seeds = [r.get("seed") for r in runs]
-    out = ["", f"Realistic profile, in-process harness, seeds {' '.join(map(str, seeds))} "
+    out = ["", f"Realistic profile, in-process harness, seeds {' '.join(map(str, seeds))}, "
+           f"{_seeds_passed(runs)} passed every check "
            "(sensor noise and delay, actuator lag, payload, CoM offset and ground friction "
            "drawn per seed; docs/sim_profiles.md):", "",
            "| check | goal | " + " | ".join(f"seed {s}" for s in seeds) + " | passed |",
@@ -135,9 +141,12 @@ def build(root: Path, reports: Path, doc: Path,
     sections = []
     failed = 0
     summary = []
+    real_summary = []
     for name in PAPER_SCENARIOS:
         rep_path = reports / name / "report.json"
         seed_runs = _seed_runs(realistic, name)
+        if realistic is not None:
+            real_summary.append((name, _seeds_passed(seed_runs) if seed_runs else "not run"))
         if not rep_path.exists():
             lines.append(f"| {name} | | (not run) | | | | NOT RUN |"
                          + (" |" if realistic is not None else ""))
@@ -219,6 +228,9 @@ def build(root: Path, reports: Path, doc: Path,
                 sec_lines += ["", f"![{name} {key}](results/{name}/{Path(src).name})"]
         sections.append("\n".join(sec_lines))
     lines += ["", "Summary: " + ", ".join(f"{n} {s}" for n, s in summary), ""]
+    if realistic is not None:
+        lines += ["Realistic profile, in-process, seeds that passed every check: "
+                  + ", ".join(f"{n} {s}" for n, s in real_summary), ""]
     text = "\n".join(lines) + "\n" + "\n\n".join(sections) + "\n"
     doc.write_text(text, encoding="utf-8")
     return text, failed
