@@ -50,6 +50,9 @@ def test_without_the_realistic_folder_the_table_is_as_before(tmp_path: Path) -> 
         "scenario": {"description": "top speed", "duration_s": 14.0, "paper": {}},
         "passed": True, "checks": [_check(2.5, True)], "run": {}, "plots": {}})
     text, _ = build(ROOT, reports, tmp_path / "results.md")
-    assert "Realistic profile" not in text and "realistic (in-process" not in text
+    # (the hand-written notes may speak of the realistic profile; the generated parts not)
+    assert "realistic (in-process, per seed)" not in text
+    assert "Realistic profile, in-process harness" not in text
+    assert "seeds that passed every check" not in text
     row = next(line for line in text.splitlines() if line.startswith("| [top_speed_trot]"))
     assert row.endswith("| 2.500 m/s | PASS |")
