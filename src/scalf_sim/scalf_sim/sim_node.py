@@ -65,6 +65,7 @@ from scalf_sim.command_gate import CommandGate
 from scalf_sim.realtime_stats import DeadlineMonitor, DeadlineSnapshot, snapshot_to_pairs
 from scalf_sim.profile import PROFILES, param_specs, profile_from_params
 from scalf_sim.sim_core import SimCore
+from scalf_sim.sim_params import IMU_NOISE_PARAMS
 
 PARAMS = [
     robot_params_param(),
@@ -177,11 +178,7 @@ class SimNode(Node):
                 self.p["world"], world_params, robot,
                 physics_dt=1.0 / self.p["physics_rate"],
                 control_dt=1.0 / self.p["control_rate"],
-                imu_noise={"gyro_std": self.p["imu_gyro_noise"],
-                           "accel_std": self.p["imu_accel_noise"],
-                           "gyro_bias": self.p["imu_gyro_bias"],
-                           "accel_bias": self.p["imu_accel_bias"],
-                           "quat_std": self.p["imu_orientation_noise"]},
+                imu_noise={key: self.p[name] for name, key in IMU_NOISE_PARAMS.items()},
                 seed=self.p["seed"], spawn=self.p["spawn"], spawn_drop=self.p["spawn_drop"],
                 model_file=self.p["model_file"] or None, profile=profile)
         except (ValueError, OSError, TypeError, RuntimeError) as exc:
