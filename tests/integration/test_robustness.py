@@ -38,6 +38,12 @@ def _count(child, pattern: str) -> int:
     return len(re.findall(pattern, child.log()))
 
 
+def _stale_outstanding(vmc) -> list[str]:
+    """The gait inputs the VMC has said are stale and not yet said are current again."""
+    return [t for t in ("/gait_state", "/leg_targets")
+            if _count(vmc, rf"{t} is stale") > _count(vmc, rf"{t} is current again")]
+
+
 def _child(graph, name: str):
     return next(c for c in graph.children if c.name == name)
 
@@ -340,6 +346,12 @@ def test_dead_input_node_makes_the_vmc_stand(graph, probe, victim: str) -> None:
     back = {"gait_fsm": "/gait_state is current again", "planner": "/leg_targets is current "
             "again", "estimator": "/torso_state is back: leaving the joint PD stand"}
     wait_for(lambda: back[victim] in vmc.log(), 120.0, f"the VMC to follow the new {victim}")
+    # The planner answers the new node too, and the VMC follows every input again: a restarted
+    # estimator is discovered by the VMC and the planner one at a time (CI run of 0a02720: the
+    # VMC left its joint PD stand 2.5 s of wall time before the planner's /leg_targets came).
+    t_restart = op.clock()
+    wait_for(lambda: any(ns_of(m) > t_restart * 1e9 for m in probe.snapshot("/leg_targets"))
+             and not _stale_outstanding(vmc), 120.0, "the VMC to follow every input again")
     t_back = op.clock()
     if victim == "gait_fsm":  # the probe may trail the VMC: wait for its data
         def new_states() -> list:
@@ -351,7 +363,8 @@ def test_dead_input_node_makes_the_vmc_stand(graph, probe, victim: str) -> None:
     op.wait_until(t_walk + 2.0)
     w = op.window(t_walk + 1.0, t_walk + 2.0)
     v = float(np.linalg.norm(w["pos"][-1, :2] - w["pos"][0, :2]))
-    print(f"  {victim} restarted: the VMC followed it at {t_back:.2f} s; trot requested, "
+    print(f"  {victim} restarted: the VMC took the new node at {t_restart:.2f} s, every "
+          f"input at {t_back:.2f} s; trot requested, "
           f"{v:.2f} m/s over [{t_walk + 1.0:.1f}, {t_walk + 2.0:.1f}] s")
     assert v > 0.3, "walking again after the restart"
     _assert_up(op, t_kill - 1.0, t_walk + 2.0)
