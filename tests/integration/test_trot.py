@@ -1,52 +1,19 @@
-"""Trot over ROS: all five nodes started with `ros2 run`, lockstep, flat ground (issue 6).
+"""Trot and flying trot over ROS: all five nodes started with `ros2 run`, lockstep, flat
+ground (issues 6 and 7), and the in-process harness gives the same trajectory bit for bit.
 
-Trot in place, the lateral, yaw and reverse tracking and the early touch-down on a block
-run in the in-process harness
-(tests/unit/test_gaits_inprocess.py), tied to this graph by the identity test below."""
+The controller's gait behaviour (trot speed steps, the 3.2 m/s flying trot, trot in place,
+lateral, yaw and reverse tracking, round trips, AUTO, an early touch-down on a block) runs in
+the in-process harness (tests/unit/test_gaits_inprocess.py), tied to this graph by the
+identity test below; the paper's transitions scenario runs over ROS too
+(tests/integration/test_scenarios.py)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from nav_msgs.msg import Odometry
-
-from graph_helpers import (
-    QOS, Operator, estimator_errors, ns_of, start_full_graph, start_graph)
+from graph_helpers import QOS, Operator, ns_of, start_graph
 from harness import wait_for
-from scalf_msgs.msg import GaitRequest, GaitState, TorsoState
-
-
-def _no_fall(w) -> None:
-    assert w["pos"][:, 2].min() > 0.45, "the torso fell below 0.45 m"
-
-
-def test_trot_speed_steps(graph, probe) -> None:
-    """0.5 -> 1.0 -> 2.0 m/s, 8 s each: mean speed of the last 5 s within 10 %; estimator at
-    2 m/s: horizontal velocity RMS <= 0.10 m/s, height <= 2 cm (issue 7)."""
-    op = Operator(probe)
-    probe.subscribe("/odom", Odometry, QOS)
-    probe.subscribe("/torso_state", TorsoState, QOS)
-    start_full_graph(graph)
-    op.wait_until(0.5, 60.0)
-    op.gait(GaitRequest.TROT)
-    t = 1.0
-    op.wait_until(t)
-    results = []
-    for v in (0.5, 1.0, 2.0):
-        op.cmd(v)
-        op.wait_until(t + 8.0)
-        w = op.window(t + 3.0, t + 8.0)
-        _no_fall(w)
-        results.append((v, float(w["vel"][:, 0].mean())))
-        t += 8.0
-    print("trot speed steps (command, mean ground-truth vx over the last 5 s): "
-          + ", ".join(f"{c:.1f} -> {m:.3f}" for c, m in results))
-    rms_v, max_dz = estimator_errors(probe, t - 5.0, t)
-    print(f"estimator in trot at 2 m/s: horizontal velocity RMS {rms_v:.4f} m/s, max height "
-          f"error {100 * max_dz:.2f} cm")
-    for cmd, mean in results:
-        assert abs(mean - cmd) <= 0.10 * cmd, (cmd, mean)
-    assert rms_v <= 0.10 and max_dz <= 0.02
+from scalf_msgs.msg import GaitRequest, GaitState
 
 
 def test_in_process_harness_matches_ros_in_trot(graph, probe) -> None:

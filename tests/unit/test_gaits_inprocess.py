@@ -1,11 +1,12 @@
 """Gait behaviour of the controller in the in-process harness (the cores the nodes run, with
-the nodes' parameters, composed without DDS): trot in place, lateral, yaw and reverse
-tracking, ten manual trot <-> flying-trot round trips, AUTO under a speed ramp and its
-fall-back to trot after a push, and an early touch-down on a block. Their assertions are those they
-had over ROS (issues 6 and 7); the ROS-vs-in-process identity tests
-(tests/integration/test_trot.py, test_vmc_stand.py) tie the harness to the graph bit for bit,
-and tests/integration/ keeps the trot speed steps, the 3.2 m/s flying trot, AUTO before a
-ramp (the terrain condition) and the paper's transitions over ROS."""
+the nodes' parameters, composed without DDS): trot speed steps, the 3.2 m/s flying trot, trot
+in place, lateral, yaw and reverse tracking, ten manual trot <-> flying-trot round trips,
+AUTO under a speed ramp and its fall-back to trot after a push, and an early touch-down on a
+block. Their assertions are those they had over ROS (issues 6 and 7); the ROS-vs-in-process
+identity tests (tests/integration/test_trot.py, test_vmc_stand.py) tie the harness to the
+graph bit for bit, and tests/integration/ keeps AUTO before a ramp (the terrain condition)
+and the paper's transitions (trot at 1 and 2 m/s, flying trot at 3.2 m/s with flight phases)
+over ROS."""
 
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from scalf_gait_fsm.gait_types import Gait
+from scalf_tools.evaluation.criteria import FLIGHT_THRESHOLD
 from scalf_tools.scenario.inprocess_run import build_harness
 from scalf_tools.scenario.inprocess_setup import build_setup
 from scalf_tools.scenario.parse import parse_scenario
@@ -56,16 +58,95 @@ class Run:
                 and g.extra["gait"] is not None]
 
     def window(self, t0: float, t1: float) -> dict[str, np.ndarray]:
-        """Ground truth between t0 and t1: pos, vel (world), rpy, wz (world)."""
+        """Ground truth between t0 and t1: t, pos, vel (world), rpy, wz (world)."""
         ws = [g for g in self.logs if t0 - 1e-9 <= g.t <= t1 + 1e-9]
         rot = Rotation.from_quat([np.r_[g.gt_quat[1:], g.gt_quat[0]] for g in ws])
-        return {"pos": np.array([g.gt_position for g in ws]),
+        return {"t": np.array([g.t for g in ws]), "pos": np.array([g.gt_position for g in ws]),
                 "vel": np.array([g.gt_vel_world for g in ws]), "rpy": rot.as_euler("xyz"),
                 "wz": rot.apply(np.array([g.gt_ang_vel_body for g in ws]))[:, 2]}
 
 
 def _no_fall(w: dict[str, np.ndarray]) -> None:
     assert w["pos"][:, 2].min() > 0.45, "the torso fell below 0.45 m"
+
+
+def _estimator_errors(r: Run, t0: float, t1: float) -> tuple[float, float]:
+    """(horizontal velocity RMS error [m/s], max height error [m]) of the estimate (/odom's
+    velocity, /torso_state's height above the flat ground at z = 0) against ground truth."""
+    ws = [g for g in r.logs if t0 - 1e-9 <= g.t <= t1 + 1e-9]
+    dv = np.array([(g.est_vel_world - g.gt_vel_world)[:2] for g in ws])
+    dz = np.array([g.gt_position[2] - g.est_height for g in ws])
+    return float(np.sqrt(np.mean(np.sum(dv ** 2, axis=1)))), float(np.abs(dz).max())
+
+
+def test_trot_speed_steps() -> None:
+    """0.5 -> 1.0 -> 2.0 m/s, 8 s each: mean speed of the last 5 s within 10 %; estimator at
+    2 m/s: horizontal velocity RMS <= 0.10 m/s, height <= 2 cm (issue 7)."""
+    r = Run()
+    r.start("trot", until=1.0)
+    t = 1.0
+    results = []
+    for v in (0.5, 1.0, 2.0):
+        r.h.cmd_vel = (v, 0.0, 0.0)
+        r.until(t + 8.0)
+        w = r.window(t + 3.0, t + 8.0)
+        _no_fall(w)
+        results.append((v, float(w["vel"][:, 0].mean())))
+        t += 8.0
+    print("trot speed steps (command, mean ground-truth vx over the last 5 s): "
+          + ", ".join(f"{c:.1f} -> {m:.3f}" for c, m in results))
+    rms_v, max_dz = _estimator_errors(r, t - 5.0, t)
+    print(f"estimator in trot at 2 m/s: horizontal velocity RMS {rms_v:.4f} m/s, max height "
+          f"error {100 * max_dz:.2f} cm")
+    for cmd, mean in results:
+        assert abs(mean - cmd) <= 0.10 * cmd, (cmd, mean)
+    assert rms_v <= 0.10 and max_dz <= 0.02
+
+
+def test_flying_trot_3_2_m_s() -> None:
+    """3.2 m/s for 15 s: no fall, mean >= 3.0 m/s, a >= 20 ms flight in every cycle, flight
+    time within 25 % of the planned t_sky; estimator: velocity RMS <= 0.10 m/s, height <= 2 cm
+    (the flying-trot accuracy figure of issue 7, measured over the last 10 s)."""
+    r = Run()
+    r.start("trot", 1.0, until=4.0)
+    r.h.request = "flying_trot"
+    r.until_gait(Gait.FLYING_TROT, 120.0)
+    t0 = r.clock()
+    r.h.cmd_vel = (3.2, 0.0, 0.0)
+    t_run = t0 + 2.5  # the FSM ramps the command at 1 m/s^2
+    r.until(t_run + 15.0)
+    w = r.window(t_run, t_run + 15.0)
+    assert w["pos"][:, 2].min() > 0.45, "fell"
+    last10 = w["t"] >= t_run + 5.0 - 1e-9
+    mean_v = float(w["vel"][last10, 0].mean())
+    gs = r.gaits(t_run)
+    assert all(g.gait == Gait.FLYING_TROT for g in gs), "left flying trot"
+    t_sky, f = gs[-1].t_sky, gs[-1].step_frequency
+    run = [g for g in r.logs if t_run - 1e-9 <= g.t <= t_run + 15.0 + 1e-9]
+    flights = []  # (start, duration)
+    start = None
+    for g in run:
+        air = bool((g.forces[:, 2] < FLIGHT_THRESHOLD).all())
+        if air and start is None:
+            start = g.t
+        elif not air and start is not None:
+            flights.append((start, g.t - start))
+            start = None
+    long_flights = [(s, d) for s, d in flights if d >= 0.020]
+    cycles = np.arange(t_run, t_run + 15.0 - 1.0 / f, 1.0 / f)
+    per_cycle = [sum(1 for s, _ in long_flights if c <= s < c + 1.0 / f) for c in cycles]
+    median_flight = float(np.median([d for _, d in long_flights])) if long_flights else 0.0
+    print(f"flying trot 3.2 m/s: mean vx last 10 s {mean_v:.3f} m/s, {len(long_flights)} "
+          f"flights >= 20 ms in {len(cycles)} cycles (min per cycle {min(per_cycle)}), "
+          f"median flight {1000 * median_flight:.0f} ms vs planned t_sky "
+          f"{1000 * t_sky:.0f} ms")
+    rms_v, max_dz = _estimator_errors(r, t_run + 5.0, t_run + 15.0)
+    print(f"estimator in flying trot at {mean_v:.2f} m/s: horizontal velocity RMS {rms_v:.4f} "
+          f"m/s, max height error {100 * max_dz:.2f} cm")
+    assert rms_v <= 0.10 and max_dz <= 0.02
+    assert mean_v >= 3.0
+    assert min(per_cycle) >= 1
+    assert abs(median_flight - t_sky) <= 0.25 * t_sky
 
 
 def test_trot_in_place_20s() -> None:

@@ -69,6 +69,7 @@ class TickLog:
     extra: dict[str, Any] = field(default_factory=dict)
     est_quat: np.ndarray = field(default_factory=lambda: np.array([1.0, 0.0, 0.0, 0.0]))  # wxyz
     est_ready: bool = True   # the estimator node publishes /odom from then on
+    est_height: float = float("nan")   # /torso_state height_above_ground [m]
 
 
 class InProcessHarness:
@@ -212,7 +213,8 @@ class InProcessHarness:
                       solve_time_us=rep.solve_time_us if rep else 0.0,
                       gt_ang_vel_body=np.array(gt.ang_vel_body),
                       extra={"gait": self.gait, "terrain": terrain},
-                      est_quat=np.array(out.quat_wxyz), est_ready=bool(out.ready))
+                      est_quat=np.array(out.quat_wxyz), est_ready=bool(out.ready),
+                      est_height=float(ts.height_above_ground))
         self.sim.step_control(tau)
         self.tick_index += 1
         return log

@@ -22,8 +22,9 @@ import numpy as np
 FALL_HEIGHT = 0.45      # [m] torso below this: fallen (issue 8)
 FALL_ANGLE_DEG = 45.0   # [deg] |roll| or |pitch| beyond this: fallen
 FLIGHT_THRESHOLD = 1.0  # [N] all four normal forces below this: flight. Sim contact forces
-#                         are exactly 0 in the air (tests/integration/test_flying_trot.py uses
-#                         the same 1 N); raise it for noisy force sensors.
+#                         are exactly 0 in the air (the flying-trot test of
+#                         tests/unit/test_gaits_inprocess.py uses it); raise it for noisy
+#                         force sensors.
 
 
 def intervals(mask: np.ndarray) -> list[tuple[int, int]]:
