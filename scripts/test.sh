@@ -22,7 +22,8 @@ if [ "$paths" = 1 ]; then
   rc=$?
   ran=$([ "$rc" = 5 ] && echo 0 || echo 1)
 else
-  workers="${SCALF_TEST_WORKERS:-$(nproc)}"
+  # the cores this process may use (nproc would follow env.sh's OMP_NUM_THREADS=1)
+  workers="${SCALF_TEST_WORKERS:-$(python -c 'import os; print(len(os.sched_getaffinity(0)))')}"
   echo "scripts/test.sh: phase 1 of 2: tests/unit on $workers workers"
   t0=$(date +%s)
   python -m pytest -n "$workers" --dist load tests/unit "$@"
