@@ -133,7 +133,10 @@ scalf_spawn state_publisher "$logs/state_publisher.log" nice -n "$nice" "$S/stat
 
 status=0 running=0
 while [ -z "$stop_signal" ]; do
-  dead="$(scalf_dead_children)"
+  # A Ctrl-C to the process group also kills this command substitution's subshell (traps
+  # are reset there), and under set -e its status 130 would end the script before the
+  # orderly stop below (a CI run: exit 130): the loop's test sees stop_signal instead.
+  dead="$(scalf_dead_children)" || dead=""
   if [ -n "$dead" ]; then
     for name in $dead; do
       echo "[bringup] $name exited on its own; the end of $logs/$name.log:" >&2
