@@ -13,7 +13,14 @@
      scripts/stall_check.py). Over UDP loopback the round trip is the same (0.386 ms median
      against 0.385 ms with shared memory). The discovery and data locators are 127.0.0.1;
      initial peers are 127.0.0.1 with room for 32 participants per domain. Nothing here
-     listens on another interface or on multicast. -->
+     listens on another interface or on multicast.
+     A participant sends its first 20 discovery announcements 100 ms apart (Fast DDS: 5), then
+     one every 3 s as before. With 5, a probe started just before the sim saw the sim's
+     publishers at once in 3 of 13 starts and else only at its next 3-s announcement (0.8 s
+     or 3.65 s after the start, nothing between); with 20, in 12 of 12 (0.76-1.04 s). Each
+     graph start of the tests waited those 3 s about half the time (docs/robustness.md,
+     session 17). Only the first 2 s of each participant send more.
+     -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <transport_descriptors>
     <transport_descriptor>
@@ -26,6 +33,12 @@
   <participant profile_name="scalf_localhost" is_default_profile="true">
     <rtps>
       <builtin>
+        <discovery_config>
+          <initialAnnouncements>
+            <count>20</count>
+            <period><sec>0</sec><nanosec>100000000</nanosec></period>
+          </initialAnnouncements>
+        </discovery_config>
         <metatrafficUnicastLocatorList>
           <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
         </metatrafficUnicastLocatorList>

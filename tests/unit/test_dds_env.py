@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import subprocess
 from pathlib import Path
+from xml.etree import ElementTree
 
 import pytest
 
@@ -80,3 +81,15 @@ def test_env_sh_follows_the_range_the_shell_asks_for() -> None:
     assert _env_sh(ROS_AUTOMATIC_DISCOVERY_RANGE="SUBNET",
                    FASTRTPS_DEFAULT_PROFILES_FILE="/mine.xml") == ("SUBNET", "/mine.xml")
     assert _env_sh(ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST") == ("LOCALHOST", "none")
+
+
+def test_the_profile_repeats_its_first_announcements() -> None:
+    """A joining participant announces itself 20 times, 100 ms apart, so that a graph does not
+    wait for the 3-s periodic announcement to find it (scripts/fastdds_localhost.xml)."""
+    root = ElementTree.parse(ROOT / "scripts/fastdds_localhost.xml").getroot()
+    ns = {"p": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
+    ann = root.find("p:participant/p:rtps/p:builtin/p:discovery_config/p:initialAnnouncements",
+                    ns)
+    assert ann is not None
+    assert int(ann.findtext("p:count", namespaces=ns)) == 20
+    assert int(ann.findtext("p:period/p:nanosec", namespaces=ns)) == 100_000_000
