@@ -13,9 +13,10 @@ CHECKS: dict[str, set[str]] = {
     "rough_flying_trot": {"min_mean_vx", "gait_at", "min_flight_phases", "no_fall"},
 }
 
-# Run over ROS as well: the ones whose stimulus is a ROS interface of their own (the
-# pendulum's /sim/release_pendulum service; the gait requests through every gait and back,
-# with flight phases). The others differ from these over ROS only in their numbers, which the
-# in-process run checks and the ROS-vs-in-process identity tests tie to the graph;
-# scripts/results.sh runs every one of them over ROS for docs/results.md.
-OVER_ROS = ("pendulum_impact", "transitions")
+# Run over ROS as well, whole: the gait requests through every gait and back, with flight
+# phases. The pendulum's stimulus, a ROS interface of its own (/sim/release_pendulum), runs
+# over ROS in a short run of its own (tests/integration/test_scenarios.py). The others differ
+# over ROS only in their numbers, which the in-process run checks and the ROS-vs-in-process
+# identity tests tie to the graph; scripts/results.sh runs every one of them over ROS for
+# docs/results.md.
+OVER_ROS = ("transitions",)

@@ -1,10 +1,11 @@
 """Paper scenarios through the runner (issue 9): the full graph with `ros2 run` in lockstep,
 `scripts/run_scenario.sh` exit status and report.json checks as the assertions.
 
-The scenario files are the real ones in scenarios/. Over ROS here: the two of
-`paper_scenarios.OVER_ROS`; every one of `paper_scenarios.CHECKS` runs in the in-process
-harness in tests/unit/test_paper_scenarios_inprocess.py, and scripts/results.sh runs them all
-(and the long ones: the 130 s "8", the slope) over ROS for docs/results.md.
+The scenario files are the real ones in scenarios/. Over ROS here: the one of
+`paper_scenarios.OVER_ROS`, and the pendulum's release over /sim/release_pendulum in a short
+run of its own; every one of `paper_scenarios.CHECKS` runs in the in-process harness in
+tests/unit/test_paper_scenarios_inprocess.py, and scripts/results.sh runs them all (and the
+long ones: the 130 s "8", the slope) over ROS for docs/results.md.
 """
 
 from __future__ import annotations
@@ -62,6 +63,36 @@ def test_paper_scenario(name: str, tmp_path: Path) -> None:
     print(f"tf_check: {tf.summary()}")
     share = load_state_publisher_config().publish_frequency / 500.0
     assert tf.passed and tf.ticks >= 0.95 * share * tf.estimate_ticks > 300, tf.failures
+
+
+# pendulum_impact's stimulus over ROS, in 5.5 s of sim time instead of its 11 s: the flying trot
+# is entered at about 2.6 s (in the harness), so the bob is released at 3.5 s. Its recovery
+# time and tilt are checked on the whole scenario in the harness.
+PENDULUM_RELEASE = """\
+name: pendulum_release
+world: pendulum
+world_params: {pendulum_mass: 60.0, pendulum_height: 1.4}
+duration: 5.5
+events:
+  - {t: 0.3, gait: trot}
+  - {t: 0.8, gait: flying_trot}
+  - {t: 3.5, release_pendulum: {}}
+checks:
+  gait_at: {limit: flying_trot}
+  min_impact_vy: {limit: 0.3, within: 1.5}
+  no_fall: true
+"""
+
+
+def test_pendulum_released_over_its_service_strikes_a_flying_trot(tmp_path: Path) -> None:
+    """The runner calls /sim/release_pendulum during a flying trot: the bob strikes the torso
+    (lateral speed >= 0.3 m/s within 1.5 s: the stimulus) and the robot does not fall."""
+    sc = tmp_path / "pendulum_release.yaml"
+    sc.write_text(PENDULUM_RELEASE, encoding="utf-8")
+    rc, report, out = _run(sc, tmp_path / "out")
+    checks = _assert_passed(rc, report, {"gait_at", "min_impact_vy", "no_fall"})
+    assert checks["gait_at"]["value"] == "flying_trot"
+    assert report["metrics"]["falls"]["count"] == 0
 
 
 def test_failing_check_exits_1(tmp_path: Path) -> None:
