@@ -151,16 +151,29 @@ class EstimatorCore:
         self._terrain.start(self._kf.x[6:].reshape(4, 3), stance, self._att.R)
         self.ready = True
 
+    @staticmethod
+    def _raw_flags(contact_raw4: Any) -> np.ndarray | None:
+        """The sensor's flags (4,) bool, or None when not given or not four finite values."""
+        if contact_raw4 is None:
+            return None
+        try:
+            return np.asarray(contact_raw4, dtype=bool).reshape(4)
+        except (TypeError, ValueError):
+            return None
+
     # ------------------------------------------------------------------ main step
     def update(self, t: float, dt: float, imu_quat_wxyz: Any, gyro: Any, accel: Any,
                joint_q12: Any, joint_qd12: Any, contact_flags4: Any,
-               contact_trust4: Any = None, imu_stamp: float | None = None) -> EstimatorOutput:
+               contact_trust4: Any = None, imu_stamp: float | None = None,
+               contact_raw4: Any = None) -> EstimatorOutput:
         """Run one predict/correct cycle and return the estimate.
 
         ``accel`` is the accelerometer's specific force in the body frame (free fall: 0,
         at rest: +g up). ``contact_trust4`` overrides the contact flags as a per-leg contact
         probability in [0, 1]. ``imu_stamp`` (optional) rejects IMU samples that are not
         newer than the last accepted one; an IMU argument of ``None`` means "no new sample".
+        ``contact_raw4`` (optional) are the contact sensor's flags before the caller's
+        debounce: a foothold is placed where they rose (None: where ``contact_flags4`` did).
         """
         cfg = self.cfg
         att, contacts, slip, kf, terrain = (
@@ -252,7 +265,7 @@ class EstimatorCore:
             # --- touch-down anchors, footholds and terrain plane
             contacts.anchor(stance, ramp, x[6:].reshape(4, 3))
             terrain.update(x[6:].reshape(4, 3), x[0:2], in_contact, stance, contact_fault,
-                           trust, dt, att.R)
+                           trust, dt, att.R, self._raw_flags(contact_raw4))
             foot_vel = x[_V] - vel_c
         contacts.release(in_contact)
         slip.track(x[_V], dt)

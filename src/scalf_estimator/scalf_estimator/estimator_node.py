@@ -158,7 +158,8 @@ class EstimatorNode(Node):
                               self.p["trust_force_high"], self.planned_stance,
                               self.p["swing_contact_trust"], out=self.trust)
         out = self.core.update(ns * 1e-9, dt, quat, gyro, acc, q, qd, contact, trust,
-                               imu_stamp=stamp_to_ns(imu.header.stamp) * 1e-9)
+                               imu_stamp=stamp_to_ns(imu.header.stamp) * 1e-9,
+                               contact_raw4=fc.contact)
         force = [(f.x, f.y, f.z) for f in fc.force]
         mismatch = contact_flag_mismatch(force, fc.contact, self.p["flag_min_load"],
                                          self.p["trust_force_high"])

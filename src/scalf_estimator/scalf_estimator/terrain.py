@@ -38,6 +38,11 @@ class TerrainPlane:
         self._foot_prev = np.zeros((NUM_LEGS, 3))  # foot estimates of the previous tick
         self._touchdown = np.zeros((NUM_LEGS, 3))  # estimated touch-down point this stance
         self._touchdown_open = np.zeros(NUM_LEGS, dtype=bool)  # not yet made a foothold
+        # the sensor's own flags (before the node's debounce): where each foot's contact
+        # began, kept while the sensor's flag stays on
+        self._raw_was = np.zeros(NUM_LEGS, dtype=bool)
+        self._raw_touchdown = np.zeros((NUM_LEGS, 3))
+        self._raw_touchdown_valid = np.zeros(NUM_LEGS, dtype=bool)
         # terrain: footholds (world) and plane z = h + g . (xy - c)
         self.footholds = np.zeros((NUM_LEGS, 3))
         self.foothold_valid = np.zeros(NUM_LEGS, dtype=bool)
@@ -57,6 +62,8 @@ class TerrainPlane:
         self.footholds[:] = feet
         self.foothold_valid[:] = stance
         self._was_contact = stance.copy()
+        self._raw_was = stance.copy()
+        self._raw_touchdown_valid[:] = False
         self._foot_prev = self.footholds.copy()
         self._touchdown_open[:] = False
         self._plane_valid = False
@@ -75,25 +82,42 @@ class TerrainPlane:
         tau_b = self.cfg.ground_blend_time  # the blended-in ground step decays
         self._ground_offset *= tau_b / (tau_b + dt) if tau_b > 0.0 else 0.0
 
+    def _contact_point(self, mask: np.ndarray, feet_now: np.ndarray, dt: float) -> np.ndarray:
+        """Where the ``mask`` feet touched down this tick: midway between their last
+        estimate before the contact and their first in contact (a hard landing sinks the
+        foot into a compliant ground within a tick), or the new one after lost samples."""
+        if dt <= _TOUCHDOWN_MIDPOINT_MAX_DT:
+            return 0.5 * (self._foot_prev[mask] + feet_now[mask])
+        return feet_now[mask]  # samples were lost: the last estimate is too old
+
     def update(self, feet_now: np.ndarray, torso_xy: np.ndarray, in_contact: np.ndarray,
                stance: np.ndarray, contact_fault: np.ndarray, trust: np.ndarray, dt: float,
-               R: np.ndarray) -> None:
+               R: np.ndarray, raw_contact: np.ndarray | None = None) -> None:
         """After the correction: touch-down points, footholds, and the plane refitted.
 
-        ``feet_now`` (4, 3) are the corrected foot estimates, ``torso_xy`` the torso (x, y).
+        ``feet_now`` (4, 3) are the corrected foot estimates, ``torso_xy`` the torso (x, y),
+        ``raw_contact`` (4,) the contact sensor's flags before any debounce (None: the
+        ``in_contact`` flags).
         """
         cfg = self.cfg
-        # a foothold is where the foot touched down: midway between its last estimate
-        # before the contact and its first in contact (a hard landing sinks the foot
-        # into a compliant ground within a tick); it is taken for the plane once the
-        # contact is trusted, and kept for the rest of the stance, so the foot's
-        # compression under load and its rebound before lift-off do not move the ground
+        # a foothold is where the foot touched down, taken for the plane once the contact
+        # is trusted and kept for the rest of the stance, so the foot's compression under
+        # load and its rebound before lift-off do not move the ground. The touch-down is
+        # where the sensor's flag rose: a debounced contact starts ticks later, with the
+        # foot already millimetres into a compliant ground, and every step would then
+        # lower the ground by that much (docs/estimator.md, Footholds)
+        raw = in_contact if raw_contact is None else np.asarray(raw_contact, dtype=bool)
+        raw_up = raw & ~self._raw_was
+        if raw_up.any():
+            self._raw_touchdown[raw_up] = self._contact_point(raw_up, feet_now, dt)
+            self._raw_touchdown_valid |= raw_up
+        self._raw_touchdown_valid &= raw
+        self._raw_was = raw.copy()
         td = in_contact & ~self._was_contact
         if td.any():
-            if dt <= _TOUCHDOWN_MIDPOINT_MAX_DT:
-                self._touchdown[td] = 0.5 * (self._foot_prev[td] + feet_now[td])
-            else:  # samples were lost: the last estimate is too old to interpolate
-                self._touchdown[td] = feet_now[td]
+            self._touchdown[td] = self._contact_point(td, feet_now, dt)
+            early = td & self._raw_touchdown_valid
+            self._touchdown[early] = self._raw_touchdown[early]
             self._touchdown_open |= td
         hold = (self._touchdown_open & stance & ~contact_fault
                 & (trust >= cfg.foothold_trust_min))

@@ -162,7 +162,7 @@ class InProcessHarness:
         trust = contact_trust(contacts.force[:, 2], contact, ep.trust_force_low,
                               ep.trust_force_high)
         out = self.est.update(t, dt, quat, gyro, acc, q, qd, contact, trust,
-                              imu_stamp=t)
+                              imu_stamp=t, contact_raw4=contacts.contact)
         # /torso_state as the estimator node fills it, read by each consumer's converter
         ts = fill_torso_state_msg(self._ts_msg, out)
         rep = None
