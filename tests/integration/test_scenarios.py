@@ -89,7 +89,7 @@ def test_pendulum_released_over_its_service_strikes_a_flying_trot(tmp_path: Path
     (lateral speed >= 0.3 m/s within 1.5 s: the stimulus) and the robot does not fall."""
     sc = tmp_path / "pendulum_release.yaml"
     sc.write_text(PENDULUM_RELEASE, encoding="utf-8")
-    rc, report, out = _run(sc, tmp_path / "out")
+    rc, report, _ = _run(sc, tmp_path / "out")
     checks = _assert_passed(rc, report, {"gait_at", "min_impact_vy", "no_fall"})
     assert checks["gait_at"]["value"] == "flying_trot"
     assert report["metrics"]["falls"]["count"] == 0

@@ -153,7 +153,7 @@ class EstimatorCore:
 
     @staticmethod
     def _raw_flags(contact_raw4: Any) -> np.ndarray | None:
-        """The sensor's flags (4,) bool, or None when not given or not four finite values."""
+        """The sensor's flags as a (4,) bool array, or None when not given or not four."""
         if contact_raw4 is None:
             return None
         try:

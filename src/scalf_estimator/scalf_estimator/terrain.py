@@ -96,7 +96,7 @@ class TerrainPlane:
         """After the correction: touch-down points, footholds, and the plane refitted.
 
         ``feet_now`` (4, 3) are the corrected foot estimates, ``torso_xy`` the torso (x, y),
-        ``raw_contact`` (4,) the contact sensor's flags before any debounce (None: the
+        ``raw_contact`` (4,) bool the contact sensor's flags before any debounce (None: the
         ``in_contact`` flags).
         """
         cfg = self.cfg
@@ -106,7 +106,7 @@ class TerrainPlane:
         # where the sensor's flag rose: a debounced contact starts ticks later, with the
         # foot already millimetres into a compliant ground, and every step would then
         # lower the ground by that much (docs/estimator.md, Footholds)
-        raw = in_contact if raw_contact is None else np.asarray(raw_contact, dtype=bool)
+        raw = in_contact if raw_contact is None else raw_contact
         raw_up = raw & ~self._raw_was
         if raw_up.any():
             self._raw_touchdown[raw_up] = self._contact_point(raw_up, feet_now, dt)
