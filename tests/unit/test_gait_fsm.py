@@ -21,7 +21,7 @@ from scalf_gait_fsm.gait_types import (
     G1,
     G2,
     Gait,
-    GaitState,
+    GaitFsmOutput,
     OdomState,
     RequestedGait,
     quat_to_rpy,
@@ -95,7 +95,7 @@ def test_quaternion_round_trip_and_pitch_sign() -> None:
 # --------------------------------------------------------------------------- helpers
 
 
-def steady_odom(st: GaitState | None, roll: float = 0.0, pitch: float = 0.0,
+def steady_odom(st: GaitFsmOutput | None, roll: float = 0.0, pitch: float = 0.0,
                 terrain: float | None = 0.0) -> OdomState:
     v = st.cmd_vel if st is not None else (0.0, 0.0, 0.0)
     return OdomState(orientation=rpy_to_quat(roll, pitch, 0.0), lin_vel=(v[0], v[1], 0.0),
@@ -108,14 +108,14 @@ class Runner:
     def __init__(self, cfg: GaitFsmConfig | None = None) -> None:
         self.fsm = GaitFsm(cfg or GaitFsmConfig())
         self.t = 0.0
-        self.st: GaitState | None = None
-        self.log: list[GaitState] = []
+        self.st: GaitFsmOutput | None = None
+        self.log: list[GaitFsmOutput] = []
 
     def run(self, seconds: float, request: RequestedGait | int | str | None,
             cmd: tuple[float, ...] | None,
             odom: Callable[[Runner], OdomState | None] = lambda r: steady_odom(r.st),
             contacts: Callable[[Runner], tuple[bool, ...]] | None = None,
-            until: Callable[[GaitState], bool] | None = None) -> GaitState:
+            until: Callable[[GaitFsmOutput], bool] | None = None) -> GaitFsmOutput:
         for _ in range(int(round(seconds / DT))):
             self.t += DT
             c = contacts(self) if contacts else (self.st.stance if self.st else (True,) * 4)
@@ -127,7 +127,7 @@ class Runner:
         return self.st
 
 
-def pair_stance(st: GaitState, pair: tuple[int, int]) -> bool:
+def pair_stance(st: GaitFsmOutput, pair: tuple[int, int]) -> bool:
     a, b = (st.stance[i] for i in pair)
     assert a == b, f"legs of pair {pair} disagree: {st.stance}"
     return a

@@ -53,7 +53,7 @@ class Run:
             self.logs.append(self.h.tick())
 
     def gaits(self, t0: float = 0.0) -> list[Any]:
-        """The FSM's GaitState of every tick from t0 on (once the FSM steps)."""
+        """The FSM's GaitFsmOutput of every tick from t0 on (once the FSM steps)."""
         return [g.extra["gait"] for g in self.logs if g.t >= t0 - 1e-9
                 and g.extra["gait"] is not None]
 

@@ -8,7 +8,7 @@ import pytest
 
 msg = pytest.importorskip("scalf_msgs.msg", reason="scalf_msgs not built (scripts/setup.sh)")
 
-from scalf_gait_fsm.gait_types import Gait, GaitState, RequestedGait  # noqa: E402
+from scalf_gait_fsm.gait_types import Gait, GaitFsmOutput, RequestedGait  # noqa: E402
 from scalf_gait_fsm.gait_state_msg import fill_gait_state_msg, gait_state_from_msg  # noqa: E402
 from scalf_planner.leg_targets_msg import fill_leg_targets_msg, leg_targets_from_msg  # noqa: E402
 from scalf_planner.planner_core import LegPlan  # noqa: E402
@@ -16,9 +16,9 @@ from scalf_vmc.bridge import velocity_force_scale  # noqa: E402
 from scalf_vmc.gait_inputs import VmcGaitInputs  # noqa: E402
 
 
-def _gait_state(rng: np.random.Generator) -> GaitState:
+def _gait_state(rng: np.random.Generator) -> GaitFsmOutput:
     r = [float(x) for x in rng.uniform(0.1, 0.9, 9)]
-    return GaitState(
+    return GaitFsmOutput(
         t=1.25, gait=Gait.FLYING_TROT, requested=RequestedGait.AUTO, step_frequency=r[0],
         t_stand=r[1], t_swing=r[2], t_sky=r[3], v_takeoff=r[4], v_touchdown=-r[5],
         cycle_phase=r[6], stance=(True, False, False, True), leg_phase=(0.1, 0.2, 0.3, 0.4),

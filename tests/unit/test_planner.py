@@ -14,7 +14,7 @@ from scalf_gait_fsm.gait_core import GaitFsm
 from scalf_gait_fsm.gait_timing import Timing, flight_timing
 from scalf_gait_fsm.gait_types import (
     Gait,
-    GaitState,
+    GaitFsmOutput,
     OdomState,
     RequestedGait,
     rpy_to_quat,
@@ -169,7 +169,7 @@ def test_yaw_rate_maps_to_tangential_hip_velocity() -> None:
 # --------------------------------------------------------------------------- PlannerCore
 
 
-def _gait_state(**kw: object) -> GaitState:
+def _gait_state(**kw: object) -> GaitFsmOutput:
     tm = flight_timing(1.5, 0.0, 0.0, G)
     base = dict(t=0.0, gait=Gait.TROT, requested=RequestedGait.TROT, step_frequency=1.5,
                 clock_rate=1.5, t_stand=tm.t_stand, t_swing=tm.t_swing, t_sky=0.0,
@@ -179,7 +179,7 @@ def _gait_state(**kw: object) -> GaitState:
                 transition_in_progress=False, transition_target=Gait.TROT,
                 transition_reason="", cmd_vel=(0.0, 0.0, 0.0))
     base.update(kw)
-    return GaitState(**base)  # type: ignore[arg-type]
+    return GaitFsmOutput(**base)  # type: ignore[arg-type]
 
 
 def test_planner_placement_yaw_and_feedback_signs() -> None:

@@ -19,7 +19,7 @@ from typing import Any, Mapping, Sequence
 from scalf_gait_fsm.fall_monitor import FallInput, FallMonitor
 from scalf_gait_fsm.gait_config import GaitFsmConfig
 from scalf_gait_fsm.gait_types import (
-    _EPS, Gait, GaitState, OdomState, RequestedGait, _parse_request)
+    _EPS, Gait, GaitFsmOutput, OdomState, RequestedGait, _parse_request)
 from scalf_gait_fsm.leg_scheduler import LegScheduler
 from scalf_gait_fsm.stability_monitor import StabilityMonitor
 from scalf_gait_fsm.transition_policy import TransitionPolicy
@@ -73,7 +73,7 @@ class GaitFsm:
 
     def step(self, t: float, dt: float, contacts4: Sequence[bool] | None,
              request: RequestedGait | int | str | None, cmd_vel3: Sequence[float] | None,
-             odom_state: OdomState | None) -> GaitState:
+             odom_state: OdomState | None) -> GaitFsmOutput:
         """Advance by dt [s] to time t [s] and return the gait state.
 
         contacts4: per-leg contact flags (None keeps the last); request: gait request
@@ -178,7 +178,7 @@ class GaitFsm:
 
     # ------------------------------------------------------------------ output
 
-    def _state(self, t: float, events: list[str], warnings: list[str]) -> GaitState:
+    def _state(self, t: float, events: list[str], warnings: list[str]) -> GaitFsmOutput:
         sched, policy = self._scheduler, self._policy
         tr = policy.trans
         rate = sched.clock_rate(tr)
@@ -190,7 +190,7 @@ class GaitFsm:
             rates.append(0.0 if held or span <= _EPS else rate / span)
         tm = sched.timing
         cmd = policy.cmd_out
-        return GaitState(
+        return GaitFsmOutput(
             t=t, gait=sched.gait, requested=self._request, step_frequency=sched.f,
             clock_rate=rate, t_stand=tm.t_stand, t_swing=tm.t_swing, t_sky=tm.t_sky,
             v_takeoff=tm.v_to, v_touchdown=tm.v_td, cycle_phase=sched.phi % 1.0,

@@ -1,18 +1,18 @@
-"""The converter of scalf_msgs/GaitState (no rclpy): the core `GaitState` into the message
+"""The converter of scalf_msgs/GaitState (no rclpy): the core `GaitFsmOutput` into the message
 and back. The gait FSM node fills its /gait_state with `fill_gait_state_msg`; the planner
 and the VMC nodes read theirs with `gait_state_from_msg`, and the in-process harness passes
-its GaitState through both, so the cores see there exactly what a subscriber sees: the
+its GaitFsmOutput through both, so the cores see there exactly what a subscriber sees: the
 message's fields, without the ones it does not carry (`clock_rate`, `leg_phase_rate`,
 `transition_target`, `events`, `warnings`: None or empty, as the core's defaults)."""
 from __future__ import annotations
 
 from typing import Any
 
-from scalf_gait_fsm.gait_types import Gait, GaitState, RequestedGait
+from scalf_gait_fsm.gait_types import Gait, GaitFsmOutput, RequestedGait
 
 
-def fill_gait_state_msg(msg: Any, gs: GaitState) -> Any:
-    """Copy a core GaitState into a scalf_msgs/GaitState (its stamp is not set here)."""
+def fill_gait_state_msg(msg: Any, gs: GaitFsmOutput) -> Any:
+    """Copy a core GaitFsmOutput into a scalf_msgs/GaitState (its stamp is not set here)."""
     msg.gait = int(gs.gait)
     msg.requested = int(gs.requested)
     msg.step_frequency = float(gs.step_frequency)
@@ -31,8 +31,8 @@ def fill_gait_state_msg(msg: Any, gs: GaitState) -> Any:
     return msg
 
 
-def gait_state_from_msg(msg: Any, t: float) -> GaitState:
-    """The core GaitState of a scalf_msgs/GaitState at time `t` [s] (its stamp). ValueError
+def gait_state_from_msg(msg: Any, t: float) -> GaitFsmOutput:
+    """The core GaitFsmOutput of a scalf_msgs/GaitState at time `t` [s] (its stamp). ValueError
     names a `gait` or `requested` value that is none of the message's constants."""
     c = msg.cmd_vel
     try:
@@ -40,7 +40,7 @@ def gait_state_from_msg(msg: Any, t: float) -> GaitState:
     except ValueError:
         raise ValueError(f"/gait_state: gait {msg.gait} / requested {msg.requested} is not "
                          "one of STAND, TROT, FLYING_TROT (AUTO: requested only)") from None
-    return GaitState(
+    return GaitFsmOutput(
         t=t, gait=gait, requested=requested,
         step_frequency=float(msg.step_frequency), t_stand=float(msg.t_stand),
         t_swing=float(msg.t_swing), t_sky=float(msg.t_sky), v_takeoff=float(msg.v_takeoff),

@@ -2,7 +2,7 @@
 paper §2.2.1, §2.3.3, §2.3.4). No rclpy.
 
 The gaits and gait requests, the torso state the FSM reads (OdomState), the state it
-outputs (GaitState) and the quaternion <-> roll, pitch, yaw conversions.
+outputs (GaitFsmOutput) and the quaternion <-> roll, pitch, yaw conversions.
 Frames REP-103 (z up), leg order RF, LF, RH, LH = 0..3, G1 = {LF, RH} = {1, 2},
 G2 = {RF, LH} = {0, 3} (docs/conventions.md).
 """
@@ -112,11 +112,11 @@ class OdomState:
 
 
 @dataclass(frozen=True)
-class GaitState:
+class GaitFsmOutput:
     """Output of GaitFsm.step. Per-leg tuples are in the order RF, LF, RH, LH.
 
     The fields up to cmd_vel are those of scalf_msgs/GaitState, in its order (t is the
-    header stamp); the ones after it have defaults, so a GaitState can be rebuilt from the
+    header stamp); the ones after it have defaults, so a GaitFsmOutput can be rebuilt from the
     message alone (the planner then estimates the phase rates itself)."""
 
     t: float                                   # time of this state [s]
@@ -150,6 +150,6 @@ class GaitState:
 
 
 __all__ = [
-    "G1", "G2", "LEG_NAMES", "Gait", "GaitState", "OdomState", "RequestedGait", "quat_to_rpy",
+    "G1", "G2", "LEG_NAMES", "Gait", "GaitFsmOutput", "OdomState", "RequestedGait", "quat_to_rpy",
     "rpy_to_quat",
 ]

@@ -382,7 +382,7 @@ class PlannerCore:
 
     def step(self, gait_state: Any, odom_state: Any = None,
              cmd: Sequence[float] | None = None) -> LegPlan:
-        """Targets for this tick. gait_state: GaitState (or an object with its fields);
+        """Targets for this tick. gait_state: GaitFsmOutput (or an object with its fields);
         odom_state: OdomState or None; cmd: (vx, vy, wz), default gait_state.cmd_vel (the
         FSM-limited command, which is what the planner should follow)."""
         c = self.cfg

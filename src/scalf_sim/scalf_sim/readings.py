@@ -77,7 +77,7 @@ class ImuReading(_Unpackable):
 
 
 @dataclass(frozen=True)
-class FootContacts(_Unpackable):
+class ContactReading(_Unpackable):
     """Per foot (LEG_NAMES order): contact flag and ground reaction force ON the foot."""
 
     contact: np.ndarray  # (4,) bool

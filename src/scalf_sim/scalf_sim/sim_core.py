@@ -29,10 +29,10 @@ from scalf_description.params import (
 from scalf_sim import mjcf, model_mismatch
 from scalf_sim.actuator_model import HydraulicActuator
 from scalf_sim.profile import SimProfile, load_profile
-from scalf_sim.readings import FootContacts, GroundTruth, ImuNoise, ImuReading, JointState
+from scalf_sim.readings import ContactReading, GroundTruth, ImuNoise, ImuReading, JointState
 from scalf_sim.sensor_models import ContactModel, ImuModel, JointSensorModel, quat_mul
 
-__all__ = ["FootContacts", "GroundTruth", "ImuNoise", "ImuReading", "JointState", "SimCore",
+__all__ = ["ContactReading", "GroundTruth", "ImuNoise", "ImuReading", "JointState", "SimCore",
            "SPAWNS"]
 
 SPAWNS = ("stand", "crouch")
@@ -216,7 +216,7 @@ class SimCore:
         self._imu = ImuReading(*self._imu_model.read(sd[s[0]], sd[s[2]]))
         self._js = JointState(*self._joint_model.reset(
             self.seed, d.qpos[self._qadr], d.actuator_force[self._act]))
-        self._fc = FootContacts(*self._contact_model.reset(self.seed, self._contact_forces()))
+        self._fc = ContactReading(*self._contact_model.reset(self.seed, self._contact_forces()))
 
     def sensordata_slices(self) -> tuple[slice, slice, slice]:
         """sensordata slices of the IMU's gyro, accelerometer and orientation."""
@@ -266,7 +266,7 @@ class SimCore:
         self._imu = ImuReading(*self._imu_model.read(d.sensordata[sg], d.sensordata[sq]))
         self._js = JointState(*self._joint_model.sample(d.qpos[self._qadr],
                                                         d.actuator_force[self._act]))
-        self._fc = FootContacts(*self._contact_model.sample(self._contact_forces()))
+        self._fc = ContactReading(*self._contact_model.sample(self._contact_forces()))
 
     def damping_torques(self, kd: float | Sequence[float] | np.ndarray) -> np.ndarray:
         """Safe behaviour without commands: tau = -kd qd, clamped (kd scalar or (12,)); qd
@@ -338,19 +338,19 @@ class SimCore:
         return ImuReading(quat=quat / np.linalg.norm(quat), gyro=np.array(gyro),
                           accel=np.array(accel))
 
-    def foot_contacts(self) -> FootContacts:
+    def foot_contacts(self) -> ContactReading:
         """Per foot: force of everything touching it ON the foot (world frame, summed over
         its contacts, from mj_contactForce), flag = |force| > contact_threshold (realistic:
         the noisy, delayed force of the contact model and its threshold)."""
         if not self.profile.is_ideal:
-            return FootContacts(*(x.copy() for x in self._fc))
+            return ContactReading(*(x.copy() for x in self._fc))
         return self.true_foot_contacts()
 
-    def true_foot_contacts(self) -> FootContacts:
+    def true_foot_contacts(self) -> ContactReading:
         """Ground truth (evaluation only, never for controllers): the true force on each foot
         now, flag = |force| > contact_threshold. The ideal profile's sensor reading."""
         force = self._contact_forces()
-        return FootContacts(contact=np.linalg.norm(force, axis=1) > self.contact_threshold,
+        return ContactReading(contact=np.linalg.norm(force, axis=1) > self.contact_threshold,
                             force=force)
 
     def _contact_forces(self) -> np.ndarray:

@@ -15,7 +15,7 @@ ALL_STANCE = (True, True, True, True)
 
 
 class VmcGaitInputs:
-    """Turns a gait state (scalf_gait_fsm's GaitState: `stance`, `step_frequency`,
+    """Turns a gait state (scalf_gait_fsm's GaitFsmOutput: `stance`, `step_frequency`,
     `t_stand`) and the planner's LegPlan (scalf_planner's: `swing`, `foot_position`,
     `foot_velocity` (4, 3), the torso targets) into the VmcCore.compute inputs. The
     returned VmcFootTargets and TorsoTargets are reused: valid until the next call."""
