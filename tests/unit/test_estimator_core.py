@@ -823,3 +823,56 @@ def test_quat_to_matrix_matches_scipy() -> None:
     r = Rotation.from_euler("zyx", [0.7, -0.3, 0.2])
     x, y, z, w = r.as_quat()
     assert np.allclose(quat_to_matrix(np.array([w, x, y, z])), r.as_matrix(), atol=1e-12)
+
+
+def _compliant_trot(n_steps: int, n_st: int = 150, depth: float = 0.02) -> tuple[list, list]:
+    """Trot in place (torso at rest) on a compliant ground: each stance foot sinks ``depth``
+    within 15 ms of its touch-down and springs back over the rest of the stance, as the
+    MuJoCo model's feet do (2 cm deep at a 2 m/s trot); swing feet lift 5 cm."""
+    p = np.array([0.0, 0.0, PARAMS.stand_height])
+    feet0 = stand_feet(p, Rotation.identity())
+    t1, t_st = 0.015, n_st * DT
+    truths, contacts = [], []
+    for s in range(n_steps):
+        pair = G1 if s % 2 == 0 else ~G1
+        for k in range(n_st):
+            t = k * DT
+            if t <= t1:
+                d = depth * (1.0 - math.cos(math.pi * t / t1)) / 2
+                dd = depth * math.pi / (2 * t1) * math.sin(math.pi * t / t1)
+            else:
+                d = depth * (t_st - t) / (t_st - t1)
+                dd = -depth / (t_st - t1)
+            u = math.pi * k / n_st
+            lift, lift_v = 0.05 * math.sin(u), 0.05 * math.pi / t_st * math.cos(u)
+            feet, feet_v = feet0.copy(), np.zeros((4, 3))
+            feet[pair, 2] -= d
+            feet_v[pair, 2] = -dd
+            feet[~pair, 2] += lift
+            feet_v[~pair, 2] = lift_v
+            truths.append(Truth(p.copy(), np.zeros(3), np.zeros(3), Rotation.identity(),
+                                np.zeros(3), feet, feet_v))
+            contacts.append(pair.copy())
+    return truths, contacts
+
+
+def test_feet_springing_back_do_not_sink_the_height() -> None:
+    """Feet that sink into the ground at touch-down and spring back through the stance bias
+    the legs' vertical velocity (the touch-down ramp weighs the sink less than the rebound)
+    and a foot state that lags its compression: without the lift-off height measurement
+    (a foot leaves the ground where it touched it) /odom z goes down every step; with it,
+    far less."""
+    truths, contacts = _compliant_trot(20)
+    errs = {}
+    for std in (None, 0.0):
+        kw = {} if std is None else {"foot_liftoff_height_meas_noise": std}
+        outs = run(core(**kw), Synth(seed=31), truths, contacts)
+        errs[std] = np.array([o.position[2] - tr.p[2] for o, tr in zip(outs, truths)])
+    # the stimulus: the stance feet move in the ground (2 cm down, then back up)
+    sink = np.array([tr.feet[G1, 2].min() - truths[0].feet[G1, 2].min() for tr in truths[:150]])
+    assert sink.min() < -0.019 and abs(sink[-1]) < 0.001
+    # over the last 10 steps: without, the height sinks step by step (3.4 mm a step)
+    sunk = {k: e[-1] - e[1500] for k, e in errs.items()}
+    assert sunk[0.0] < -0.02, sunk
+    assert abs(sunk[None]) < 0.25 * abs(sunk[0.0]), sunk  # with: a fifth of that
+    assert np.abs(errs[None]).max() < 0.015, np.abs(errs[None]).max()

@@ -21,6 +21,9 @@
     foot_velocity_meas_noise: 0.1    # torso velocity from a stance leg, x and y [m/s]
     foot_velocity_meas_noise_z: 1.0  # ... z: foot sinks / springs back at up to 2 m/s [m/s]
     foot_height_meas_noise: 0.2      # stance foot on the flat-ish ground plane (weak) [m]
+    # a foot leaves the ground at the height where it touched it down (the ground's
+    # compression is gone by then); 0 switches the lift-off measurement off
+    foot_liftoff_height_meas_noise: 0.002  # foot at lift-off vs its touch-down height [m]
     # ---- contact trust
     low_trust_inflation: 100.0       # noise x (1 + (1 - trust) * this) for stance feet [-]
     stance_trust_min: 0.1            # trust below this: the foot is a swing foot [-]

@@ -28,6 +28,7 @@ class EstimatorConfig:
     foot_velocity_meas_noise: float = 0.1
     foot_velocity_meas_noise_z: float = 1.0
     foot_height_meas_noise: float = 0.2
+    foot_liftoff_height_meas_noise: float = 0.002
     low_trust_inflation: float = 100.0
     stance_trust_min: float = 0.1
     touchdown_ramp_time: float = 0.02

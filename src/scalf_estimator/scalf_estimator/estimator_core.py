@@ -71,6 +71,8 @@ class EstimatorCore:
         self.t_last: float | None = None
         self._v_startup = np.zeros(3)  # leaky IMU velocity integral before ready
         self._startup_imu_seen = False
+        self._roll_dz = np.zeros(NUM_LEGS)  # rolling foot centres' rise since the foothold
+        self._slipped = np.zeros(NUM_LEGS, dtype=bool)  # flagged slipping in this contact
         self._kf.reset()
         self._att.reset()
         self._contacts.reset()
@@ -225,6 +227,15 @@ class EstimatorCore:
         kf.predict_state(acc_world, dt)
         slip.propagate(acc_world, dt)
         kf.predict_covariance(accel_noise, dt)
+        # a foot that has just lifted off left the ground at the height of its touch-down
+        # point (plus its sphere's rolling): the compression is gone (docs/estimator.md)
+        # (not a foot that slipped: it may have slid down a slope)
+        lifted = terrain.foothold_in_stance & ~in_contact & ~self._slipped
+        if cfg.foot_liftoff_height_meas_noise > 0.0 and lifted.any():
+            kf.anchor_heights(lifted, terrain.footholds[:, 2] + self._roll_dz,
+                              cfg.foot_liftoff_height_meas_noise)
+        terrain.foothold_in_stance &= in_contact  # once per lift-off
+        self._slipped &= in_contact
 
         contact_fault = np.zeros(NUM_LEGS, dtype=bool)
         foot_vel = np.zeros((NUM_LEGS, 3))
@@ -242,6 +253,7 @@ class EstimatorCore:
                 vel = vel_c + v_roll
             # --- slip gate (feet past their touch-down ramp)
             stance = slip.gate(vel, stance, ramp, dt)
+            self._slipped |= slip.slipping
         else:
             stance = slip.hold(in_contact, stance)
 
@@ -252,6 +264,9 @@ class EstimatorCore:
 
         # --- foot process model (after the slip decision, so a slipping foot floats free)
         inflate = kf.predict_feet(v_roll, stance, trust, dt)
+        if v_roll is not None:
+            self._roll_dz += v_roll[:, 2] * stance * dt
+        self._roll_dz[~(terrain.foothold_in_stance & stance)] = 0.0
 
         # --- correct
         if joint_ok:

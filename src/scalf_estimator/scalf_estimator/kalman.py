@@ -135,6 +135,17 @@ class TorsoFeetKf:
             P.reshape(-1)[self._flat_ff] += q_foot.reshape(12)
         return inflate
 
+    def anchor_heights(self, feet: np.ndarray, z: np.ndarray, std: float) -> None:
+        """Correct the height of each ``feet`` (4,) bool foot to ``z`` (4,) [m] with noise
+        ``std`` [m], the gain of a Kalman update, with P kept: the residual is a bias the
+        model does not carry (the compression the stance feet lagged), not new information
+        that makes the state more certain.
+        """
+        for i in np.flatnonzero(feet):
+            j = 6 + 3 * int(i) + 2
+            pht = self.P[:, j]
+            self.x += pht * ((float(z[i]) - self.x[j]) / (pht[j] + std * std))
+
     def correct(self, rel: np.ndarray, vel: np.ndarray, ground: np.ndarray,
                 stance: np.ndarray, use_h: np.ndarray, inflate: np.ndarray) -> None:
         """Correct with every foot's relative position, the stance feet's velocity and the

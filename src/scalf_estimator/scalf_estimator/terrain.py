@@ -38,6 +38,8 @@ class TerrainPlane:
         self._foot_prev = np.zeros((NUM_LEGS, 3))  # foot estimates of the previous tick
         self._touchdown = np.zeros((NUM_LEGS, 3))  # estimated touch-down point this stance
         self._touchdown_open = np.zeros(NUM_LEGS, dtype=bool)  # not yet made a foothold
+        # the foothold of the foot's current contact is taken (its own touch-down point)
+        self.foothold_in_stance = np.zeros(NUM_LEGS, dtype=bool)
         # the sensor's own flags (before the node's debounce): where each foot's contact
         # began, kept while the sensor's flag stays on
         self._raw_was = np.zeros(NUM_LEGS, dtype=bool)
@@ -66,6 +68,7 @@ class TerrainPlane:
         self._raw_touchdown_valid[:] = False
         self._foot_prev = self.footholds.copy()
         self._touchdown_open[:] = False
+        self.foothold_in_stance = stance.copy()
         self._plane_valid = False
         self._fit_plane(0.0, R)
 
@@ -126,7 +129,9 @@ class TerrainPlane:
             self.footholds[hold] = self._touchdown[hold]
             self.foothold_valid |= hold
             self._touchdown_open &= ~hold
+            self.foothold_in_stance |= hold
         self._touchdown_open &= in_contact
+        self.foothold_in_stance &= in_contact & ~contact_fault
         self._was_contact = in_contact.copy()
         self._foot_prev = feet_now.copy()
         # a new foothold moves the ground under the torso in a step (after a flight, by
