@@ -29,17 +29,22 @@ def _rp(q: np.ndarray) -> tuple[float, float]:
     return roll, pitch
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Run and print one line; exit 1 on a fall."""
-    ap = argparse.ArgumentParser(description=__doc__,
+def parse_args(argv: list[str] | None, doc: str | None, profile: str = "realistic",
+               seconds: float = 30.0) -> argparse.Namespace:
+    """The run's options (shared with scripts/diag_estimator_height.py)."""
+    ap = argparse.ArgumentParser(description=doc,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--profile", choices=("ideal", "realistic"), default="realistic")
+    ap.add_argument("--profile", choices=("ideal", "realistic"), default=profile)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--gait", choices=("trot", "flying_trot"), default="trot")
     ap.add_argument("--vx", type=float, default=2.0)
-    ap.add_argument("--seconds", type=float, default=30.0)
+    ap.add_argument("--seconds", type=float, default=seconds)
     ap.add_argument("--set", action="append", default=[], metavar="estimator.NAME=VALUE")
-    a = ap.parse_args(argv)
+    return ap.parse_args(argv)
+
+
+def make_harness(a: argparse.Namespace) -> InProcessHarness:
+    """The harness of the options: profile, seed, and the estimator with the --set values."""
     h = InProcessHarness(profile=a.profile, seed=a.seed)
     if a.set:
         import dataclasses
@@ -50,11 +55,23 @@ def main(argv: list[str] | None = None) -> int:
             kw[name] = (v.lower() == "true") if v.lower() in ("true", "false") else float(v)
         from scalf_estimator.estimator_core import EstimatorCore
         h.est = EstimatorCore(h.robot, dataclasses.replace(load_estimator_config(), **kw))
+    return h
+
+
+def drive(h: InProcessHarness, a: argparse.Namespace) -> list:
+    """Stand 1 s, trot at 1 m/s until 3 s, then the gait at --vx for --seconds; the logs."""
     logs = h.run(1.0)
     h.request, h.cmd_vel = "trot", (1.0, 0.0, 0.0)
     logs += h.run(2.0)
     h.request, h.cmd_vel = a.gait, (a.vx, 0.0, 0.0)
     logs += h.run(a.seconds)
+    return logs
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run and print one line; exit 1 on a fall."""
+    a = parse_args(argv, __doc__)
+    logs = drive(make_harness(a), a)
     sel = [lg for lg in logs if lg.t >= 5.0]
     ev = np.array([lg.est_vel_world[:2] - lg.gt_vel_world[:2] for lg in sel])
     rp = np.array([np.subtract(_rp(lg.est_quat), _rp(lg.gt_quat)) for lg in sel])

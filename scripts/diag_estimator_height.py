@@ -14,13 +14,9 @@ stance began), the true foot's height change and the kinematic error of the foot
 
 from __future__ import annotations
 
-import argparse
-import dataclasses
-
 import numpy as np
 
-from scalf_estimator.estimator_config import load_estimator_config
-from scalf_estimator.estimator_core import EstimatorCore
+from bench_estimator import drive, make_harness, parse_args  # scripts/ is on sys.path
 from scalf_tools.inprocess import InProcessHarness
 
 
@@ -112,29 +108,10 @@ def _report(rows: list[dict]) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Run and print."""
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--profile", choices=("ideal", "realistic"), default="ideal")
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--gait", choices=("trot", "flying_trot"), default="trot")
-    ap.add_argument("--vx", type=float, default=2.0)
-    ap.add_argument("--seconds", type=float, default=10.0)
-    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
-    a = ap.parse_args(argv)
-    h = InProcessHarness(profile=a.profile, seed=a.seed)
-    if a.set:
-        kw = {}
-        for item in a.set:
-            k, v = item.split("=", 1)
-            kw[k.removeprefix("estimator.")] = (
-                v.lower() == "true" if v.lower() in ("true", "false") else float(v))
-        h.est = EstimatorCore(h.robot, dataclasses.replace(load_estimator_config(), **kw))
+    a = parse_args(argv, __doc__, profile="ideal", seconds=10.0)
+    h = make_harness(a)
     rows = _record(h)
-    h.run(1.0)
-    h.request, h.cmd_vel = "trot", (1.0, 0.0, 0.0)
-    h.run(2.0)
-    h.request, h.cmd_vel = a.gait, (a.vx, 0.0, 0.0)
-    h.run(a.seconds)
+    drive(h, a)
     print(f"{a.profile} seed {a.seed} {a.gait} {a.vx} m/s {a.set}:")
     _report(rows)
     return 0
