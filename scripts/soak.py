@@ -73,15 +73,18 @@ def soak_scenario(minutes: float, seed: int, period: float) -> dict:
 
 
 def node_pids() -> dict[str, int]:
-    """PIDs of the running graph's nodes, by the executable in their command line."""
+    """PIDs of the running graph's nodes, by the executable in their command line: this
+    checkout's installed ones only (a graph of another clone has the same node names)."""
     out: dict[str, int] = {}
+    prefix = str(ROOT / "ros2_ws" / "install") + "/"
     for pid in filter(str.isdigit, os.listdir("/proc")):
         try:
             cmd = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
         except OSError:
             continue
         for name, exe in NODES.items():
-            if any(arg.decode(errors="replace").endswith(f"/lib/{exe}") for arg in cmd[:3]):
+            if any(a.startswith(prefix) and a.endswith(f"/lib/{exe}")
+                   for a in (arg.decode(errors="replace") for arg in cmd[:3])):
                 out[name] = int(pid)
     return out
 
