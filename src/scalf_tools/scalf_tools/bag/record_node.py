@@ -65,8 +65,9 @@ PARAMS = [
     P("queue_depth", 5000, "keep-last depth of every subscription [messages]", 1, 1_000_000,
       read_only=True),
     P("chunk_size", 1 << 20, "MCAP chunk size [bytes]", 1024, 1 << 30, read_only=True),
-    # each chunk costs the MCAP writer's summary index ~1.5 KB until the bag is closed:
-    # one a second of wall time was 8 MiB of RSS in a slow 30-min soak (docs/recording.md)
+    # each chunk keeps an entry of the MCAP writer's summary index in memory until the bag
+    # is closed: the period bounds the loss at a crash, a longer one the memory
+    # (docs/recording.md)
     P("flush_period", 5.0, "write the open chunk and metadata.yaml at least this often "
       "[s wall]", 0.05, 3600.0),
     P("compression", "lz4", "chunk compression: none, lz4 (zstd if zstandard is installed)",
