@@ -105,6 +105,23 @@ def test_parameters_reach_the_cores() -> None:
     assert default.fsm.cfg.auto_up_speed != 1.7 and default.vmc.gains.torso.k_x != 1234.0
 
 
+def test_the_realistic_robot_gets_its_vmc_file_and_the_scenario_still_wins() -> None:
+    """--profile realistic adds config/vmc.realistic.yaml (the torque loop) on top of
+    vmc.yaml, as the ROS runner's second --params-file; the ideal robot runs without it."""
+    from scalf_tools.scenario.params import profile_params
+
+    loop = profile_params("vmc", "realistic")
+    assert loop["vmc.torque_loop_gain_stance"] > 0.0          # the file sets a loop
+    real = inprocess_run.build_harness(build_setup(_sc(profile="realistic")))
+    assert real.vmc.gains.torque_loop_gain_stance == loop["vmc.torque_loop_gain_stance"]
+    assert real.vmc.torque_loop.enabled
+    ideal = inprocess_run.build_harness(build_setup(_sc()))
+    assert not ideal.vmc.torque_loop.enabled and profile_params("vmc", "ideal") == {}
+    mine = build_setup(_sc(profile="realistic",
+                           params={"vmc": {"vmc.torque_loop_gain_stance": 0.5}}))
+    assert mine.vmc_gains.torque_loop_gain_stance == 0.5
+
+
 # The estimator's and the VMC node's own parameters that the harness applies.
 OWN = ("contact_debounce_ticks", "trust_force_low", "trust_force_high", "prestart_kp",
        "prestart_kd", "fall_kp", "fall_kd", "standup_time")

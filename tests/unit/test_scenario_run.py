@@ -209,6 +209,18 @@ def test_sim_command_passes_an_integer_parameter_as_an_integer(tmp_path: Path) -
     assert "rough_seed:=7" in cmd and "friction:=1.0" in cmd
 
 
+def test_the_vmc_of_the_realistic_robot_gets_its_second_params_file() -> None:
+    """ros_cmd(..., profile) adds config/<exe>.<profile>.yaml after the node's own file, so
+    it wins over it and the -p values win over both; no file for the ideal robot."""
+    cmd = ros_cmd("scalf_vmc", "vmc", {"vmc.torque_loop_gain_swing": 0.25}, "realistic")
+    files = [cmd[i + 1] for i, a in enumerate(cmd) if a == "--params-file"]
+    assert [Path(f).name for f in files] == ["vmc.yaml", "vmc.realistic.yaml"]
+    assert cmd.index("-p") > cmd.index(files[1])
+    ideal = ros_cmd("scalf_vmc", "vmc", {}, "ideal")
+    assert [Path(ideal[i + 1]).name for i, a in enumerate(ideal) if a == "--params-file"] \
+        == ["vmc.yaml"]
+
+
 def test_no_checks_a_node_that_died_fails_the_run(
         tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture) -> None:
     """A node found dead when the runner stopped the graph: the run failed (exit 3), and the

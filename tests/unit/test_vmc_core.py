@@ -339,6 +339,26 @@ def test_core_fallback_keeps_torques_finite() -> None:
     np.testing.assert_allclose(tau1, tau0)
 
 
+def test_torque_loop_closes_on_the_measured_effort() -> None:
+    """With the torque loop on, the command is tau + K (tau - effort) per leg by its stance
+    flag; without a reading (effort12 None) it stays open."""
+    gains = replace(VmcGains(), torque_loop_gain_stance=2.0, torque_loop_gain_swing=0.5)
+    q, qd = standing_q(PARAMS.stand_height), np.zeros(12)
+    stance = (True, False, False, True)
+    tau0, _ = VmcCore(PARAMS).compute(stand_state(), q, qd, stance, dt=0.002)
+    effort = 0.9 * tau0
+    core = VmcCore(PARAMS, gains)
+    open_loop, _ = core.compute(stand_state(), q, qd, stance, dt=0.002)
+    np.testing.assert_allclose(open_loop, tau0, atol=1e-9)
+    core = VmcCore(PARAMS, gains)
+    tau, _ = core.compute(stand_state(), q, qd, stance, dt=0.002, effort12=effort)
+    k = np.repeat([2.0, 0.5, 0.5, 2.0], 3)
+    np.testing.assert_allclose(tau, tau0 + k * 0.1 * tau0, atol=1e-9)
+    assert np.abs(tau - tau0).max() > 1.0                  # the stimulus: a 10 % shortfall
+    with pytest.raises(ValueError, match="torque_loop_gain_swing"):
+        vmc_gains_from_dict({"vmc": {"torque_loop_gain_swing": -1.0}})
+
+
 def test_config_file_matches_defaults_and_rejects_typos() -> None:
     """config/vmc.yaml loads, and equals the dataclass defaults (one source of values)."""
     assert load_vmc_gains() == VmcGains()

@@ -152,7 +152,7 @@ class InProcessHarness:
         """Run one control tick (see the module docstring)."""
         t_ns = self.tick_index * self.period_ns
         t = t_ns * 1e-9
-        q, qd, _eff = self.sim.joint_state()
+        q, qd, eff = self.sim.joint_state()
         quat, gyro, acc = self.sim.imu()
         contacts = self.sim.foot_contacts()
         # dt exactly as the nodes compute it from stamps
@@ -173,7 +173,7 @@ class InProcessHarness:
         elif out.ready and not self.supervisor.ramping:
             state = torso_estimate_from_msg(ts)
             stance, legs, torso = self._vmc_gait_inputs()
-            tau, rep = self.vmc.compute(state, q, qd, stance, legs, torso, dt)
+            tau, rep = self.vmc.compute(state, q, qd, stance, legs, torso, dt, effort12=eff)
         else:
             tau = self.supervisor.hold(q, qd, dt)
         terrain = None  # the FSM's terrain reading (scalf_gait_fsm.terrain_ahead)

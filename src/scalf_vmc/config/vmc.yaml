@@ -136,6 +136,13 @@
       # [s], [-]; T = 0 turns it off.
       actuator_lead_time: 0.0
       actuator_lead_ratio: 0.2
+      # Not in the paper: a torque loop on the measured joint effort (/joint_states.effort;
+      # scalf_vmc/actuator_comp.py), u = tau + K (tau - effort), K by the leg's stance flag.
+      # It speeds a lagging actuator up from time constant T to about T / (1 + K). A
+      # perfect torque source reads back its last command, which puts the loop's pole at -K,
+      # so K must stay below 1 on an actuator without lag. [-], [-]; 0 = off
+      torque_loop_gain_stance: 0.0
+      torque_loop_gain_swing: 0.0
 
     # The node's own, not VmcGains (declared with their ranges in vmc_node.py; the in-process
     # harness reads them here, VmcNodeParams): the joint PD hold before the estimator is

@@ -30,7 +30,7 @@ from scalf_description.config_loader import (
 from scalf_description.kinematics import LegKinematics
 from scalf_description.params import RobotParams, package_config
 from scalf_vmc.interfaces import Attitude, TorsoEstimate, TorsoTargets, VmcFootTargets
-from scalf_vmc.actuator_comp import TorqueLead
+from scalf_vmc.actuator_comp import TorqueLead, TorqueLoop
 from scalf_vmc.leg_control import (
     GainRamp,
     LegGains,
@@ -86,6 +86,10 @@ class VmcGains:
     # (actuator_comp.TorqueLead): nominal time constant T [s] (0 = off) and ratio a [-].
     actuator_lead_time: float = 0.0
     actuator_lead_ratio: float = 0.2
+    # Not in the paper: torque loop on the measured joint effort (actuator_comp.TorqueLoop),
+    # u = tau + K (tau - effort), K per leg by its stance flag. [-], [-]; 0 = off
+    torque_loop_gain_stance: float = 0.0
+    torque_loop_gain_swing: float = 0.0
 
     def validate(self) -> None:
         """Raise ValueError on inconsistent values."""
@@ -102,6 +106,10 @@ class VmcGains:
             raise ValueError("terrain_cone_deadband must be finite")
         if not (math.isfinite(self.actuator_lead_time) and self.actuator_lead_time >= 0.0):
             raise ValueError(f"actuator_lead_time must be >= 0, got {self.actuator_lead_time}")
+        for name in ("torque_loop_gain_stance", "torque_loop_gain_swing"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0.0):
+                raise ValueError(f"{name} must be finite and >= 0, got {v}")
         if not (math.isfinite(self.actuator_lead_ratio) and 0.0 < self.actuator_lead_ratio <= 1):
             raise ValueError(f"actuator_lead_ratio must be in (0, 1], got "
                              f"{self.actuator_lead_ratio}")
@@ -234,6 +242,7 @@ class VmcCore:
         self._forces_h = np.zeros((4, 3))
         self._vint = np.zeros(3)  # integral of the (vx, vy, yaw rate) error, H [m, rad]
         self.lead = TorqueLead(g.actuator_lead_time, g.actuator_lead_ratio)
+        self.torque_loop = TorqueLoop(g.torque_loop_gain_stance, g.torque_loop_gain_swing)
 
     def reset(self) -> None:
         """Forget the stance history (the next compute() sets the gains without a ramp) and
@@ -274,13 +283,15 @@ class VmcCore:
         torso_targets: TorsoTargets | None = None,
         dt: float = 0.0,
         ramp_mask4: Sequence[bool] | None = None,
+        effort12: np.ndarray | None = None,
     ) -> tuple[np.ndarray, VmcReport]:
         """One control tick. Returns (tau12 [N m] in JOINT_NAMES order, report).
 
         joint_q12/qd12: JOINT_NAMES order; stance_mask4: RF LF RH LH; leg_targets: None ->
         hold the stand foot positions; torso_targets: None -> stand at H_s, level, still;
-        dt: time since the previous tick [s] (drives the gain ramps). Raises ValueError on
-        a zero or non-finite quaternion."""
+        dt: time since the previous tick [s] (drives the gain ramps); effort12: the measured
+        joint torques [N m] (JOINT_NAMES order) the torque loop closes on (None: open loop).
+        Raises ValueError on a zero or non-finite quaternion or a bad effort reading."""
         g = self.gains
         q = np.asarray(joint_q12, dtype=float).reshape(4, 3)
         qd = np.asarray(joint_qd12, dtype=float).reshape(4, 3)
@@ -360,6 +371,7 @@ class VmcCore:
                 stance_torque(jac, self._forces_body[i], out=self._tmp3)
                 tau[3 * i:3 * i + 3] += self._tmp3
         self.lead.apply(tau, dt)
+        self.torque_loop.apply(tau, effort12, mask)
         tau_unclamped = tau.copy()
         clamped = np.zeros(12, dtype=bool)
         n_clamped = clamp_torques(tau, self.tau_limits, clamped)

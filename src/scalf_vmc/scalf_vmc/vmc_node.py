@@ -392,6 +392,18 @@ class VmcNode(Node):
         return (np.asarray(js.position, dtype=float)[self.idx],
                 np.asarray(js.velocity, dtype=float)[self.idx])
 
+    def _joint_effort(self, js: JointState) -> np.ndarray | None:
+        """The measured joint torques in JOINT_NAMES order (after `_joint_arrays`), or None
+        when the torque loop is off or /joint_states carries no effort (said once)."""
+        if not self.core.torque_loop.enabled:
+            return None
+        if len(js.effort) != len(js.name):
+            self.get_logger().error(
+                f"/joint_states carries {len(js.effort)} efforts for {len(js.name)} joints: "
+                "the torque loop (torque_loop_gain_*) stays open", once=True)
+            return None
+        return np.asarray(js.effort, dtype=float)[self.idx]
+
     def _gait_view(self, ns: int) -> tuple[tuple[bool, ...], VmcFootTargets | None,
                                            TorsoTargets | None]:
         """Stance mask and targets from the gait inputs (`VmcGaitInputs`, as the in-process
@@ -497,7 +509,8 @@ class VmcNode(Node):
             ramps = None
             try:
                 stance, legs, torso = self._gait_view(ns)
-                tau, report = self.core.compute(state, q, qd, stance, legs, torso, dt, ramps)
+                tau, report = self.core.compute(state, q, qd, stance, legs, torso, dt, ramps,
+                                                effort12=self._joint_effort(js))
             except ValueError as exc:
                 self.get_logger().error(f"VMC input rejected ({exc}): joint PD hold",
                                         throttle_duration_sec=1.0)

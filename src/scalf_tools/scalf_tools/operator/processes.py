@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from scalf_tools.scenario.params import installed_config
+from scalf_tools.scenario.params import installed_config, profile_config
 
 TAG = "[scenario]"
 
@@ -145,12 +145,18 @@ def group_cpu_s(pgids: list[int]) -> dict[int, float]:
     return out
 
 
-def ros_cmd(pkg: str, exe: str, params: dict[str, Any]) -> list[str]:
-    """`ros2 run pkg exe --ros-args --params-file <share>/config/exe.yaml -p k:=v ...`."""
+def ros_cmd(pkg: str, exe: str, params: dict[str, Any], profile: str | None = None
+            ) -> list[str]:
+    """`ros2 run pkg exe --ros-args --params-file <share>/config/exe.yaml -p k:=v ...`, with
+    the node's file for the sim profile's robot (`config/exe.<profile>.yaml`, if it has one)
+    as a second --params-file; the `-p` values win over both."""
     cmd = ["ros2", "run", pkg, exe, "--ros-args"]
     cfg = installed_config(pkg, exe)
     if cfg is not None:
         cmd += ["--params-file", str(cfg)]
+    extra = profile_config(pkg, exe, profile) if profile else None
+    if extra is not None:
+        cmd += ["--params-file", str(extra)]
     for k, v in params.items():
         if isinstance(v, bool):
             v = "true" if v else "false"

@@ -80,7 +80,8 @@ def run_graph(sc: Scenario, out: Path, domain_id: int, timeout: float,
                                                "state_publisher", {}))
         for n in CONTROL_GRAPH:
             if n.name != "sim" and not n.closes_loop:
-                procs.start(n.name, ros_cmd(n.package, n.name, sc.params.get(n.name, {})))
+                procs.start(n.name, ros_cmd(n.package, n.name, sc.params.get(n.name, {}),
+                                                   sc.profile))
         # The recorder subscribes to a topic once it has a publisher: the sim's, the state
         # publisher's, ours (the runner's) and the controllers' are up now; the VMC's
         # (/joint_commands, /torso_wrench, /force_distribution) appear with it; its first
@@ -110,7 +111,7 @@ def run_graph(sc: Scenario, out: Path, domain_id: int, timeout: float,
         facts["vmc_restarts"] = 0
         for attempt in range(4):
             vmc = procs.start(exe if attempt == 0 else f"{exe}-{attempt}",
-                              ros_cmd(pkg, exe, sc.params.get(exe, {})))
+                              ros_cmd(pkg, exe, sc.params.get(exe, {}), sc.profile))
             try:
                 # the sim re-sends tick 0 until the first command; then /clock moves on
                 wait_until(lambda: op.sim_ns > 0, 30.0,

@@ -2,8 +2,10 @@
 (no rclpy).
 
 Each node's effective parameters are what `ros2 run` gives it: the declared defaults and its
-installed config/<node>.yaml (`scenario.params.declared_params`), then the scenario's
-`world_params` / `params` (and a caller's overrides). They reach the cores as the nodes pass
+installed config/<node>.yaml (`scenario.params.declared_params`), then its
+config/<node>.<profile>.yaml for the sim profile's robot if it has one
+(`scenario.params.profile_params`), then the scenario's `world_params` / `params` (and a
+caller's overrides). They reach the cores as the nodes pass
 them: the config keys through the cores' own loaders (`GaitFsmConfig.from_mapping`,
 `PlannerConfig.from_mapping`, `EstimatorConfig.from_dict`, `vmc_gains_from_dict`), the sim's
 world parameters renamed as `sim_node.py` does. A parameter the harness cannot honour raises
@@ -22,7 +24,7 @@ from scalf_estimator.estimator_config import EstimatorNodeParams
 from scalf_sim.profile import SECTION as PROFILE_SECTION, profile_from_params
 from scalf_sim.sim_params import IMU_NOISE_PARAMS
 from scalf_tools.scenario.model import NODES, WORLD_PARAMS, Scenario
-from scalf_tools.scenario.params import declared_params, param_value
+from scalf_tools.scenario.params import declared_params, param_value, profile_params
 from scalf_tools.scenario.validate import ScenarioError, where
 from scalf_vmc.vmc_core import VmcNodeParams
 
@@ -124,6 +126,9 @@ def node_values(sc: Scenario, overrides: dict[str, dict[str, Any]] | None = None
                 keys[node][WORLD_PARAMS[sc.world][k]] = f"world_params.{k}"
             values[node].update(sc.sim_params())
         else:
+            robot = profile_params(node, sc.profile)
+            values[node].update(robot)
+            keys[node].update({k: f"config/{node}.{sc.profile}.yaml: {k}" for k in robot})
             values[node].update(sc.params.get(node, {}))
         keys[node].update({k: f"params.{node}.{k}" for k in sc.params.get(node, {})})
         for k, v in (overrides or {}).get(node, {}).items():

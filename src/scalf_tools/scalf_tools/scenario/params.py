@@ -24,6 +24,39 @@ def installed_config(pkg: str, exe: str) -> Path | None:
     return cfg if cfg.is_file() else None
 
 
+def profile_config(pkg: str, exe: str, profile: str) -> Path | None:
+    """The parameter file a node runs with on the sim profile's robot, on top of its
+    `<exe>.yaml`: the installed `<share>/config/<exe>.<profile>.yaml`, else the source
+    tree's; None if the node has none for that profile (docs/sim_profiles.md)."""
+    name = f"{exe}.{profile}.yaml"
+    base = installed_config(pkg, exe)
+    if base is not None and (base.parent / name).is_file():
+        return base.parent / name
+    src = _module_file(f"{pkg}.{exe}_node")
+    if src is not None and (src.parents[1] / "config" / name).is_file():
+        return src.parents[1] / "config" / name
+    return None
+
+
+def profile_params(node: str, profile: str) -> dict[str, Any]:
+    """{parameter: value} of a node's profile file (`profile_config`), nested keys joined
+    with '.'; {} without one. ScenarioError on a key the node does not declare."""
+    import yaml
+
+    cfg = profile_config(NODE_PACKAGES[node], node, profile)
+    if cfg is None:
+        return {}
+    try:
+        doc = yaml.safe_load(cfg.read_text(encoding="utf-8")) or {}
+    except (OSError, yaml.YAMLError) as exc:
+        raise ScenarioError(f"{cfg}: {exc}") from None
+    out: dict[str, Any] = {}
+    for section in doc.values():
+        if isinstance(section, dict) and isinstance(section.get("ros__parameters"), dict):
+            out.update(_yaml_leaves(section["ros__parameters"]))
+    return {k: param_value(v, node, k, str(cfg), k) for k, v in out.items()}
+
+
 def _module_file(module: str) -> Path | None:
     try:
         spec = importlib.util.find_spec(module)
