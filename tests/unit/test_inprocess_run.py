@@ -117,6 +117,10 @@ def test_the_realistic_robot_gets_its_vmc_file_and_the_scenario_still_wins() -> 
     assert real.vmc.torque_loop.enabled
     ideal = inprocess_run.build_harness(build_setup(_sc()))
     assert not ideal.vmc.torque_loop.enabled and profile_params("vmc", "ideal") == {}
+    from scalf_tools.inprocess import InProcessHarness
+
+    direct = InProcessHarness(profile="realistic")           # bench scripts build it so
+    assert direct.vmc.gains == real.vmc.gains
     mine = build_setup(_sc(profile="realistic",
                            params={"vmc": {"vmc.torque_loop_gain_stance": 0.5}}))
     assert mine.vmc_gains.torque_loop_gain_stance == 0.5

@@ -47,7 +47,7 @@ from scalf_sim.sim_params import load_sim_node_params
 from scalf_vmc.bridge import FallResponse, StandSupervisor, torso_estimate_from_msg
 from scalf_vmc.gait_inputs import VmcGaitInputs
 from scalf_vmc.interfaces import TorsoTargets, VmcFootTargets
-from scalf_vmc.vmc_core import VmcCore, VmcNodeParams, load_vmc_gains, load_vmc_node_params
+from scalf_vmc.vmc_core import VmcCore, VmcNodeParams, load_vmc_node_params
 
 
 @dataclass
@@ -86,7 +86,8 @@ class InProcessHarness:
         installed config/sim.yaml, as the sim node loads them; imu_noise: SimCore's keys
         (gyro_std, ...), each replacing that file's value.
         profile: the sim profile, 'ideal', 'realistic' (the numbers of scalf_sim's
-        config/sim.yaml, or of `profile_file`, as the sim node loads them) or a SimProfile.
+        config/sim.yaml, or of `profile_file`, as the sim node loads them) or a SimProfile;
+        the VMC runs with its config/vmc.<profile name>.yaml if it has one.
         estimator_node_params, vmc_node_params: the estimator's and the VMC node's own
         parameters (contact debounce and trust; stand, crouch and stand-up); None: those of
         their installed config files, as the nodes load them."""
@@ -106,7 +107,7 @@ class InProcessHarness:
                            spawn=spawn, spawn_drop=spawn_drop,
                            profile=load_profile(profile, profile_file))
         self.est = EstimatorCore(self.robot, load_estimator_config())
-        self.vmc = VmcCore(self.robot, load_vmc_gains())
+        self.vmc = VmcCore(self.robot, self._vmc_gains(self.sim.profile.name))
         self.estimator_node_params = estimator_node_params or load_estimator_node_params()
         self.vmc_node_params = vp = vmc_node_params or load_vmc_node_params()
         self.supervisor = StandSupervisor(self.robot, vp.prestart_kp, vp.prestart_kd,
@@ -140,6 +141,14 @@ class InProcessHarness:
         if self.gait is None or self.targets is None:
             return (True,) * 4, None, self.torso_targets
         return self.vmc_gait_inputs(self.gait_wire, self.targets_wire)
+
+    @staticmethod
+    def _vmc_gains(profile: str) -> Any:
+        """The VMC's gains on the profile's robot: vmc.yaml, with its vmc.<profile>.yaml if
+        the VMC has one (the scenario runners' second --params-file)."""
+        from scalf_tools.scenario.inprocess_setup import profile_vmc_gains
+
+        return profile_vmc_gains(profile)
 
     def push(self, t: float, force: np.ndarray, duration: float,
              torque: np.ndarray | None = None) -> None:

@@ -187,6 +187,13 @@ def _vmc_gains(set_keys: dict[str, str], vals: dict[str, Any], src: str) -> Any:
         raise ScenarioError(f"{src}: the VMC rejects its parameters: {exc}") from None
 
 
+def profile_vmc_gains(profile: str) -> Any:
+    """VmcGains of the VMC node on a sim profile's robot: config/vmc.yaml with its
+    config/vmc.<profile>.yaml (`profile_params`), as the scenario runners start it."""
+    robot = profile_params("vmc", profile)
+    return _vmc_gains(dict.fromkeys(robot, ""), robot, f"config/vmc.{profile}.yaml")
+
+
 def _node_params(cls: type, node: str, vals: dict[str, Any], src: str) -> Any:
     """A node's own parameters the harness takes (EstimatorNodeParams, VmcNodeParams), with
     the node's values."""
