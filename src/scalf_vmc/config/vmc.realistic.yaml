@@ -10,5 +10,8 @@
 /**:
   ros__parameters:
     vmc:
+      # K_stance 2: a 15 ms lag acts as about 5 ms; K_swing 1.25, the middle (geometric) of
+      # 0.75 (the 2.5 m/s trot fell on one seed of three) and 2.0 (the 3.5 m/s flying trot
+      # fell short on two): docs/sim_profiles.md, "The torque loop".
       torque_loop_gain_stance: 2.0   # [-]
-      torque_loop_gain_swing: 0.0    # [-]
+      torque_loop_gain_swing: 1.25   # [-]
