@@ -67,3 +67,31 @@ def test_in_process_harness_matches_ros(graph, probe) -> None:
     print(f"in-process vs ROS over {len(ros)} ticks: max torso position difference {diff:.3e} m")
     assert len(ros) >= 1400
     assert math.isfinite(diff) and diff < 1e-6
+
+
+def test_the_vmc_of_the_realistic_robot_runs_its_torque_loop(graph, probe) -> None:
+    """Started as the scenario runner starts it for --profile realistic (a second
+    --params-file, config/vmc.realistic.yaml), the VMC node reports the file's torque loop
+    gains on its parameter service; started for the ideal robot, the loop is off."""
+    from rclpy.parameter_client import AsyncParameterClient
+
+    from scalf_tools.operator.processes import ros_cmd
+    from scalf_tools.scenario.params import profile_params
+
+    names = ["vmc.torque_loop_gain_stance", "vmc.torque_loop_gain_swing"]
+    want = profile_params("vmc", "realistic")
+    assert want[names[0]] > 0.0 and want[names[1]] > 0.0     # the file turns the loop on
+    got = {}
+    for profile in ("realistic", "ideal"):
+        cmd = ros_cmd("scalf_vmc", "vmc", {}, profile)
+        files = [cmd[i + 1] for i, a in enumerate(cmd) if a == "--params-file"]
+        graph.start("scalf_vmc", "vmc", "--ros-args", "-r", f"__node:=vmc_{profile}",
+                    params_files=files, name=f"vmc_{profile}")
+        client = AsyncParameterClient(probe.node, f"vmc_{profile}")
+        assert client.wait_for_services(timeout_sec=60.0), f"vmc_{profile}'s parameters"
+        future = client.get_parameters(names)
+        wait_for(future.done, 30.0, f"vmc_{profile}'s parameter values")
+        got[profile] = [v.double_value for v in future.result().values]
+    assert got["realistic"] == [want[n] for n in names]
+    assert got["ideal"] == [0.0, 0.0]
+    graph.assert_running()
