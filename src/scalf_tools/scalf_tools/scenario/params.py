@@ -50,11 +50,7 @@ def profile_params(node: str, profile: str) -> dict[str, Any]:
         doc = yaml.safe_load(cfg.read_text(encoding="utf-8")) or {}
     except (OSError, yaml.YAMLError) as exc:
         raise ScenarioError(f"{cfg}: {exc}") from None
-    out: dict[str, Any] = {}
-    for section in doc.values():
-        if isinstance(section, dict) and isinstance(section.get("ros__parameters"), dict):
-            out.update(_yaml_leaves(section["ros__parameters"]))
-    return {k: param_value(v, node, k, str(cfg), k) for k, v in out.items()}
+    return {k: param_value(v, node, k, str(cfg), k) for k, v in _ros_leaves(doc).items()}
 
 
 def _module_file(module: str) -> Path | None:
@@ -89,6 +85,15 @@ def _yaml_leaves(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
     return out
 
 
+def _ros_leaves(doc: dict[str, Any]) -> dict[str, Any]:
+    """The leaves of every `<node>: ros__parameters:` section of a parameter file."""
+    out: dict[str, Any] = {}
+    for section in doc.values():
+        if isinstance(section, dict) and isinstance(section.get("ros__parameters"), dict):
+            out.update(_yaml_leaves(section["ros__parameters"]))
+    return out
+
+
 @functools.lru_cache(maxsize=None)
 def _declared(node: str) -> tuple[tuple[str, Any], ...]:
     import yaml
@@ -119,9 +124,7 @@ def _declared(node: str) -> tuple[tuple[str, Any], ...]:
         doc = yaml.safe_load(cfg.read_text(encoding="utf-8")) or {}
     except (OSError, yaml.YAMLError):
         doc = {}
-    for section in doc.values():
-        if isinstance(section, dict) and isinstance(section.get("ros__parameters"), dict):
-            out.update(_yaml_leaves(section["ros__parameters"]))
+    out.update(_ros_leaves(doc))
     return tuple(out.items())
 
 
